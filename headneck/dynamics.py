@@ -49,7 +49,7 @@ class Scratch(NamedTuple):
     fc_force: np.ndarray   # (nf,) contact forces, N
     fc_depth: np.ndarray   # (nf,) contact penetrations, m
     fc_app: np.ndarray     # (nf, 4) resultant on the upper segment (N) and a point of its line (m)
-    cand: np.ndarray       # (4, 5) contact candidates of one pair (facets.pair_contact)
+    cand: np.ndarray       # (4, 7) contact candidates of one pair and their velocities (facets)
 
 
 def state_size(arrays) -> int:
@@ -64,7 +64,7 @@ def make_scratch(arrays, stages: int) -> Scratch:
     ne, nf = arrays.el_law.shape[0], arrays.fc_k.shape[0]
     return Scratch(np.zeros((stages, m)), np.zeros(m), np.zeros(3 * n), np.zeros((n, 2)),
                    np.zeros(ne), np.zeros(ne), np.zeros(nf), np.zeros(nf), np.zeros((nf, 4)),
-                   np.zeros((4, 5)))
+                   np.zeros((4, 7)))
 
 
 @njit(cache=True, error_model="numpy")

@@ -105,11 +105,74 @@ def element_tension(law: int, L: float, Ldot: float, L0: float, k: float, c: flo
 
 
 @njit(cache=True, error_model="numpy")
+def path_node(y, n: int, A, e: int, j: int, m: int, cs):
+    """Node j of element e's path (0 = end a, m = end b, else via point j of el_via[e]:):
+    (segment, px, pz, vx, vz, ox, oz) as :func:`headneck.kinematics.point_state`."""
+    if j == 0:
+        seg, rx, rz = A.el_seg[e, 0], A.el_r[e, 0], A.el_r[e, 1]
+    elif j == m:
+        seg, rx, rz = A.el_seg[e, 1], A.el_r[e, 2], A.el_r[e, 3]
+    else:
+        v = A.el_via[e] + j - 1
+        seg, rx, rz = A.via_seg[v], A.via_r[v, 0], A.via_r[v, 1]
+    px, pz, vx, vz, ox, oz = point_state(y, n, seg, rx, rz, cs)
+    return seg, px, pz, vx, vz, ox, oz
+
+
+@njit(cache=True, error_model="numpy")
+def path_length(y, n: int, A, e: int, cs) -> tuple[float, float]:
+    """Length (m) and lengthening rate (m/s) of element e's path through its via points: the
+    sums over its straight pieces (Eq. 5 per piece; de Jager 1996 curved muscles)."""
+    m = A.el_via[e + 1] - A.el_via[e] + 1
+    _, px, pz, vx, vz, _, _ = path_node(y, n, A, e, 0, m, cs)
+    L, Ldot = 0.0, 0.0
+    for j in range(1, m + 1):
+        _, qx, qz, wx, wz, _, _ = path_node(y, n, A, e, j, m, cs)
+        dx, dz = qx - px, qz - pz
+        lj = math.sqrt(dx * dx + dz * dz)
+        L += lj
+        Ldot += ((wx - vx) * dx + (wz - vz) * dz) / lj
+        px, pz, vx, vz = qx, qz, wx, wz
+    return L, Ldot
+
+
+@njit(cache=True, error_model="numpy")
+def path_forces(y, n: int, A, e: int, F: float, cs, Q) -> None:
+    """Tension F (N) along every piece of element e's path: each piece pulls its two nodes
+    together, so a via point gets F (u_out − u_in), where u are the pieces' unit vectors."""
+    m = A.el_via[e + 1] - A.el_via[e] + 1
+    for j in range(m):
+        sa, pax, paz, _, _, oax, oaz = path_node(y, n, A, e, j, m, cs)
+        sb, pbx, pbz, _, _, obx, obz = path_node(y, n, A, e, j + 1, m, cs)
+        dx, dz = pbx - pax, pbz - paz
+        lj = math.sqrt(dx * dx + dz * dz)
+        fx, fz = F * dx / lj, F * dz / lj                    # on node j (toward node j + 1)
+        Q[3 * sa] += fx
+        Q[3 * sa + 1] += fz
+        Q[3 * sa + 2] += torque(oax, oaz, fx, fz)
+        Q[3 * sb] -= fx
+        Q[3 * sb + 1] -= fz
+        Q[3 * sb + 2] -= torque(obx, obz, fx, fz)
+
+
+@njit(cache=True, error_model="numpy")
 def element_forces(y, n: int, A, cs, Q, tension, strain):
     """Accumulate element forces into the generalised forces Q (3n: Fx, Fz, torque per segment),
     and store each element's tension (N) and strain (-). Activations are the states after the
-    6n mechanical ones (A.el_drive: the drive of each element, -1 for none)."""
+    6n mechanical ones (A.el_drive: the drive of each element, -1 for none). An element with via
+    points (A.el_via) acts along its path (:func:`path_forces`)."""
     for e in range(A.el_law.shape[0]):
+        d = A.el_drive[e]
+        act = y[6 * n + d] if d >= 0 else 0.0
+        L0 = A.el_L0[e]
+        if A.el_via[e + 1] > A.el_via[e]:
+            L, Ldot = path_length(y, n, A, e, cs)
+            F = element_tension(A.el_law[e], L, Ldot, L0, A.el_k[e], A.el_c[e], A.consts,
+                                A.el_p[e, 0], A.el_p[e, 1], act)
+            tension[e] = F
+            strain[e] = (L - L0) / L0
+            path_forces(y, n, A, e, F, cs, Q)
+            continue
         sa, sb = A.el_seg[e, 0], A.el_seg[e, 1]
         pax, paz, vax, vaz, oax, oaz = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)
         pbx, pbz, vbx, vbz, obx, obz = point_state(y, n, sb, A.el_r[e, 2], A.el_r[e, 3], cs)
@@ -117,9 +180,6 @@ def element_forces(y, n: int, A, cs, Q, tension, strain):
         L = math.sqrt(dx * dx + dz * dz)
         ux, uz = dx / L, dz / L
         Ldot = (vbx - vax) * ux + (vbz - vaz) * uz          # Eq. 5: relative velocity along d
-        L0 = A.el_L0[e]
-        d = A.el_drive[e]
-        act = y[6 * n + d] if d >= 0 else 0.0
         F = element_tension(A.el_law[e], L, Ldot, L0, A.el_k[e], A.el_c[e], A.consts,
                             A.el_p[e, 0], A.el_p[e, 1], act)
         tension[e] = F

@@ -18,16 +18,38 @@ def kinetic_energy(model: Model, y: np.ndarray) -> float:
 
 
 def element_lengths(model: Model, y: np.ndarray) -> np.ndarray:
-    """Current length (m) of every element."""
+    """Current length (m) of every element (along its path through any via points)."""
+    return element_paths(model, y)[0]
+
+
+def element_paths(model: Model, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Length (m) and lengthening rate (m/s) of every element at state y: the straight line of
+    its two ends (Eq. 5), or the sum over the pieces of its path through its via points."""
     n, A = model.n_segments, model.arrays
-    q = np.asarray(y)[:3 * n].reshape(n, 3)
-    def ends(seg, rx, rz):
-        th = q[seg, 2]
-        c, s = np.cos(th), np.sin(th)
-        return np.column_stack([q[seg, 0] + rx * c + rz * s, q[seg, 1] - rx * s + rz * c])
-    pa = ends(A.el_seg[:, 0], A.el_r[:, 0], A.el_r[:, 1])
-    pb = ends(A.el_seg[:, 1], A.el_r[:, 2], A.el_r[:, 3])
-    return np.linalg.norm(pb - pa, axis=1)
+    y = np.asarray(y, dtype=float)
+    q = y[:3 * n].reshape(n, 3)
+    v = y[3 * n:6 * n].reshape(n, 3)
+
+    def points(seg, r):
+        """Positions and velocities (k, 2) of local points r (k, 2) of segments seg (Eqs. 1, 4)."""
+        c, s = np.cos(q[seg, 2]), np.sin(q[seg, 2])
+        ox, oz = r[:, 0] * c + r[:, 1] * s, -r[:, 0] * s + r[:, 1] * c
+        return (np.column_stack([q[seg, 0] + ox, q[seg, 1] + oz]),
+                np.column_stack([v[seg, 0] + v[seg, 2] * oz, v[seg, 1] - v[seg, 2] * ox]))
+
+    pa, va = points(A.el_seg[:, 0], A.el_r[:, :2])
+    pb, vb = points(A.el_seg[:, 1], A.el_r[:, 2:])
+    d = pb - pa
+    L = np.linalg.norm(d, axis=1)
+    Ld = np.einsum("ij,ij->i", vb - va, d) / L
+    pv, vv = points(A.via_seg, A.via_r)
+    for e in np.flatnonzero(np.diff(A.el_via)):
+        i, j = A.el_via[e], A.el_via[e + 1]
+        P, V = np.vstack([pa[e], pv[i:j], pb[e]]), np.vstack([va[e], vv[i:j], vb[e]])
+        dp, dv = np.diff(P, axis=0), np.diff(V, axis=0)
+        lj = np.linalg.norm(dp, axis=1)
+        L[e], Ld[e] = lj.sum(), float(np.sum(np.einsum("ij,ij->i", dv, dp) / lj))
+    return L, Ld
 
 
 def spring_parts(model: Model, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -18,6 +18,13 @@ qualifies (the usual crossing), at most 2^(1/p) − 1 (9 %) above the deepest wh
 forces are the gradient of the potential K_eff δ²/2: on each candidate's segment
 K_eff δ (e_P/δ)^(p−1) (−∂e_P/∂P) at P, and the opposite force on the other segment at the same
 point, so the law is conservative and conserves linear and angular momentum.
+
+Contact damping (optional, ``[laws.contact] alpha``; 0 keeps the law conservative): the
+Hunt & Crossley (1975) form with a linear spring, F = K_eff δ (1 + 3/2 α δ̇), never pulling
+(the factor is clipped at 0). δ̇ = Σ (∂δ/∂e_P) ė_P with ė_P = ∂e_P/∂P · (v_P − v_other(P)), the
+rate of P's depth in the other segment's frame. The damping acts along the same directions and
+points as the elastic part, so momentum is still conserved, and it vanishes with δ, so the force
+stays continuous; it dissipates K_eff δ · 3/2 α δ̇² ≥ 0.
 """
 from __future__ import annotations
 
@@ -26,6 +33,7 @@ import math
 from numba import njit
 
 from .kinematics import point_state, torque
+from .laws import C_CONTACT_ALPHA
 
 SPAN_FADE = 0.1   # fraction of the other surface's length over which a candidate fades out
 NORM_P = 8.0      # exponent of the smooth maximum that combines the candidates' depths (pow8)
@@ -80,7 +88,7 @@ def candidate(px, pz, ox, oz, dx, dz, side, length, row):
 
 @njit(cache=True, error_model="numpy")
 def pair_contact(a1x, a1z, a2x, a2z, b1x, b1z, b2x, b2z, side_b, side_a, cand):
-    """Penetration δ = (Σ e^P)^(1/P) (m) of surfaces A (upper) and B (lower); fills cand (4, 5)
+    """Penetration δ = (Σ e^P)^(1/P) (m) of surfaces A (upper) and B (lower); fills cand (4, ≥5)
     per end point (A1, A2, B1, B2) with e, px, pz and g = -∂e/∂p (see :func:`candidate`)."""
     dax, daz, dbx, dbz = a2x - a1x, a2z - a1z, b2x - b1x, b2z - b1z
     la, lb = math.sqrt(dax * dax + daz * daz), math.sqrt(dbx * dbx + dbz * dbz)
@@ -98,17 +106,38 @@ def pair_contact(a1x, a1z, a2x, a2z, b1x, b1z, b2x, b2z, side_b, side_a, cand):
 
 
 @njit(cache=True, error_model="numpy")
+def depth_rate(y, n: int, su: int, sl: int, delta: float, cand) -> float:
+    """δ̇ (m/s) of a pair in contact: Σ (e_i/δ)^(p−1) ė_i, ė_i = −g_i · (v_i − v_other(p_i)),
+    with cand[:, 5:7] the velocities of the candidate end points (A1, A2 upper; B1, B2 lower)."""
+    rate = 0.0
+    for i in range(4):
+        e = cand[i, 0]
+        if e <= 0.0:
+            continue
+        other = sl if i < 2 else su
+        px, pz = cand[i, 1], cand[i, 2]
+        om = y[3 * n + 3 * other + 2]
+        vox = y[3 * n + 3 * other] + om * (pz - y[3 * other + 1])    # Eq. 4 at p, other segment
+        voz = y[3 * n + 3 * other + 1] - om * (px - y[3 * other])
+        r = e / delta
+        rate -= pow8(r) / r * (cand[i, 3] * (cand[i, 5] - vox) + cand[i, 4] * (cand[i, 6] - voz))
+    return rate
+
+
+@njit(cache=True, error_model="numpy")
 def facet_forces(y, n: int, A, cs, Q, fc_force, fc_depth, fc_app, cand):
     """Contact forces of every pair into Q (the gradient of K_eff δ²/2); stores the magnitude of
     the resultant contact force on the upper segment (N; K_eff δ when one end point is in
     contact), penetration δ (m) and, per pair, fc_app = (fx, fz, px, pz): the resultant force on the
-    upper segment and a point of its line of action (m). ``cand`` is (4, 5) scratch."""
+    upper segment and a point of its line of action (m). ``cand`` is (4, 7) scratch: per end point
+    e, px, pz, gx, gz (:func:`candidate`) and its velocity vx, vz (m/s)."""
+    alpha = A.consts[C_CONTACT_ALPHA]
     for f in range(A.fc_k.shape[0]):
         su, sl = A.fc_seg[f, 0], A.fc_seg[f, 1]
-        a1x, a1z, _, _, _, _ = point_state(y, n, su, A.fc_up[f, 0], A.fc_up[f, 1], cs)
-        a2x, a2z, _, _, _, _ = point_state(y, n, su, A.fc_up[f, 2], A.fc_up[f, 3], cs)
-        b1x, b1z, _, _, _, _ = point_state(y, n, sl, A.fc_lo[f, 0], A.fc_lo[f, 1], cs)
-        b2x, b2z, _, _, _, _ = point_state(y, n, sl, A.fc_lo[f, 2], A.fc_lo[f, 3], cs)
+        a1x, a1z, cand[0, 5], cand[0, 6], _, _ = point_state(y, n, su, A.fc_up[f, 0], A.fc_up[f, 1], cs)
+        a2x, a2z, cand[1, 5], cand[1, 6], _, _ = point_state(y, n, su, A.fc_up[f, 2], A.fc_up[f, 3], cs)
+        b1x, b1z, cand[2, 5], cand[2, 6], _, _ = point_state(y, n, sl, A.fc_lo[f, 0], A.fc_lo[f, 1], cs)
+        b2x, b2z, cand[3, 5], cand[3, 6], _, _ = point_state(y, n, sl, A.fc_lo[f, 2], A.fc_lo[f, 3], cs)
         delta = pair_contact(a1x, a1z, a2x, a2z, b1x, b1z, b2x, b2z, A.fc_side[f, 0],
                              A.fc_side[f, 1], cand)
         fc_depth[f] = delta
@@ -120,6 +149,8 @@ def facet_forces(y, n: int, A, cs, Q, fc_force, fc_depth, fc_app, cand):
             fc_force[f] = 0.0
             continue
         F = A.fc_k[f] * delta                              # Eq. 13 (series pedicles, model.py)
+        if alpha > 0.0:                                    # Hunt & Crossley 1975: K δ (1 + 3/2 α δ̇)
+            F *= max(0.0, 1.0 + 1.5 * alpha * depth_rate(y, n, su, sl, delta, cand))
         fux, fuz, mu = 0.0, 0.0, 0.0                       # resultant on the upper segment
         for i in range(4):
             e = cand[i, 0]

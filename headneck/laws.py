@@ -42,11 +42,12 @@ CONSTANTS: tuple[tuple[str, str], ...] = (
     ("activation", "onset_accel"),  # m/s², filtered torso acceleration that marks the onset
     ("activation", "onset_filter"), # s, time constant of that filter
     ("activation", "delay"),        # s, reflex delay from the onset
+    ("contact", "alpha"),           # s/m, Hunt & Crossley 1975 contact damping (0: conservative)
 )
 C = {f"{t}.{k}": i for i, (t, k) in enumerate(CONSTANTS)}
 (C_LIG_A, C_LIG_B, C_LIG_BB, C_LIG_C, C_MUS_K, C_MUS_C, C_HILL_GAMMA, C_HILL_KPE, C_HILL_EPS0,
  C_HILL_AF, C_HILL_FLEN, C_HILL_VMAX, C_HILL_SMAX, C_TAU_ACT, C_TAU_DEACT, C_ONSET_ACCEL,
- C_ONSET_FILTER, C_DELAY) = range(len(CONSTANTS))
+ C_ONSET_FILTER, C_DELAY, C_CONTACT_ALPHA) = range(len(CONSTANTS))
 #: Keys each [laws.<table>] must have when it is present.
 TABLES: dict[str, tuple[str, ...]] = {}
 for _t, _k in CONSTANTS:

@@ -44,6 +44,9 @@ class Arrays(NamedTuple):
     fc_side: np.ndarray     # (nf, 2) rest-side signs: upper vs lower line, lower vs upper line
     act_base: np.ndarray    # (nd,) activation of each drive before the reflex (0-1)
     act_level: np.ndarray   # (nd,) activation after the reflex delay (0-1)
+    el_via: np.ndarray      # (ne + 1,) int64: element e's via points are rows el_via[e]:el_via[e+1]
+    via_seg: np.ndarray     # (nv,) int64 segment of each via point
+    via_r: np.ndarray       # (nv, 2) via points in their segments' moving frames, m
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,7 @@ class Cut:
     point: tuple[float, float]
     frame_seg: int
     axis_angle: float
+    seg_above: tuple = ()   # (n,) 1.0 for the segments above the section (the via points' sides)
 
 
 @dataclass(frozen=True)
@@ -160,11 +164,17 @@ def compile_model(ps: ParameterSet) -> Model:
     el_L0 = np.zeros(ne)
     el_p = np.zeros((ne, N_ELEMENT_PARAMS))
     el_drive = np.full(ne, -1, dtype=np.int64)
+    el_via = np.zeros(ne + 1, dtype=np.int64)
+    via: list[Point] = []
     for e, (_, _, _, _, law, a, b, k, c, d, el) in enumerate(rows):
         el_seg[e] = idx[a.segment], idx[b.segment]
         el_r[e] = a.x, a.z, b.x, b.z
         el_law[e], el_k[e], el_c[e], el_drive[e] = law, k, c, d
-        el_L0[e] = float(np.linalg.norm(_global(ps, b) - _global(ps, a)))  # unloaded initial state
+        path = [a, *getattr(el, "via", ()), b]      # a curved muscle's path runs through its via points
+        el_L0[e] = float(sum(np.linalg.norm(_global(ps, q) - _global(ps, p))
+                             for p, q in zip(path, path[1:])))      # unloaded initial state
+        el_via[e + 1] = el_via[e] + len(path) - 2
+        via += path[1:-1]
         if law == LAW_HILL:        # F_max = σ_max PCSA; optimal length = the rest length
             el_p[e, P_HILL_FMAX], el_p[e, P_HILL_LOPT] = sigma_max * k, el_L0[e]
         elif law == LAW_TOE:
@@ -201,7 +211,9 @@ def compile_model(ps: ParameterSet) -> Model:
                                  "surfaces intersect in the initial posture (it must be unloaded)")
 
     arrays = Arrays(mass, inertia, p0, el_seg, el_r, el_law, el_k, el_c, el_L0, el_p, el_drive,
-                    consts, fc_seg, fc_up, fc_lo, fc_k, fc_side, act_base, act_level)
+                    consts, fc_seg, fc_up, fc_lo, fc_k, fc_side, act_base, act_level, el_via,
+                    np.array([idx[p.segment] for p in via], dtype=np.int64),
+                    np.array([(p.x, p.z) for p in via], dtype=float).reshape(len(via), 2))
     landmarks = {lm.name: (idx[lm.point.segment], (lm.point.x, lm.point.z)) for lm in ps.landmarks}
     model = Model(ps, arrays, names, tuple(r[0] for r in rows), tuple(r[1] for r in rows),
                   tuple(r[2] for r in rows), tuple(r[3] for r in rows),
@@ -237,10 +249,13 @@ def _cut(model: Model, name: str, above: set[int], point_seg: int, point, frame_
             side[e] = 1.0
         elif b in above and a not in above:
             side[e] = -1.0
-    fc = np.array([1.0 if (u in above and l not in above) else 0.0 for u, l in A.fc_seg])
+    # the chin-chest contact loads the head from the chest directly: never part of a neck section
+    fc = np.array([1.0 if (u in above and l not in above and not c.startswith("chin_chest")) else 0.0
+                   for (u, l), c in zip(A.fc_seg, model.contact_names)])
     if only is not None:
         fc *= np.array([c == only_contact for c in model.contact_names], dtype=float)
-    return Cut(name, side, fc, point_seg, tuple(point), frame_seg, axis_angle)
+    return Cut(name, side, fc, point_seg, tuple(point), frame_seg, axis_angle,
+               tuple(1.0 if i in above else 0.0 for i in range(model.n_segments)))
 
 
 def _cuts(model: Model, ps: ParameterSet) -> list[Cut]:

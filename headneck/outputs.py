@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from .dynamics import rhs
+from .elements import path_node
 from .kinematics import point_state, rotate, torque
 from .laws import LAW_LIGAMENT, LAW_TOE, P_TOE_XFAIL
 from .model import Model
@@ -134,6 +135,7 @@ class OutputLayout(NamedTuple):
     cut_fc: np.ndarray      # (nc, nf)
     cut_pt: np.ndarray      # (nc, 3) segment, x, z
     cut_frame: np.ndarray   # (nc, 2) segment, axis angle
+    cut_above: np.ndarray   # (nc, n) 1.0 for the segments above each section
     cord: np.ndarray        # (ncord,) element indices (PLL)
     lig: np.ndarray         # ligament element indices
     mus: np.ndarray         # muscle element indices
@@ -148,10 +150,11 @@ def layout(model: Model) -> OutputLayout:
     cf = np.array([c.fc_cross for c in cuts]).reshape(len(cuts), nf)
     cp = np.array([[c.point_seg, *c.point] for c in cuts], dtype=float).reshape(len(cuts), 3)
     fr = np.array([[c.frame_seg, c.axis_angle] for c in cuts], dtype=float).reshape(len(cuts), 2)
+    ab = np.array([c.seg_above for c in cuts], dtype=float).reshape(len(cuts), model.n_segments)
     cord = np.array([i for i, (k, g) in enumerate(zip(model.element_kinds, model.element_groups))
                      if k == "ligament" and g == "PLL"], dtype=np.int64)
     names = model.segment_names
-    return OutputLayout(cs, cf, cp, fr, cord, model.elements_of("ligament"),
+    return OutputLayout(cs, cf, cp, fr, ab, cord, model.elements_of("ligament"),
                         model.elements_of("muscle"),
                         names.index("C1") if "C1" in names else len(names) - 1,
                         names.index("T1") if "T1" in names else 0)
@@ -216,6 +219,31 @@ def cord_angle(y, n: int, A, cs, e: int) -> float:
 
 
 @njit(cache=True, error_model="numpy")
+def path_cut_load(y, n: int, A, e: int, F: float, cs, above, Px: float, Pz: float,
+                  M: float) -> tuple[float, float, float]:
+    """Force (N) that element e's path (tension F) exerts on the part above a section, and M plus
+    its moment about (Px, Pz) (N m, torque sign): the pieces with one node above carry it."""
+    m = A.el_via[e + 1] - A.el_via[e] + 1
+    Fx = Fz = 0.0
+    for j in range(m):
+        sa, pax, paz, _, _, _, _ = path_node(y, n, A, e, j, m, cs)
+        sb, pbx, pbz, _, _, _, _ = path_node(y, n, A, e, j + 1, m, cs)
+        if above[sa] == above[sb]:
+            continue
+        dx, dz = pbx - pax, pbz - paz
+        lj = math.sqrt(dx * dx + dz * dz)
+        fx, fz = F * dx / lj, F * dz / lj                    # on node j, toward node j + 1
+        if above[sa] > 0.0:
+            qx, qz = pax, paz
+        else:
+            fx, fz, qx, qz = -fx, -fz, pbx, pbz
+        Fx += fx
+        Fz += fz
+        M += torque(qx - Px, qz - Pz, fx, fz)
+    return Fx, Fz, M
+
+
+@njit(cache=True, error_model="numpy")
 def evaluate(y, u, O, A, L, S, ydot, out, detail: bool):
     """Fill ``out`` with the outputs at state y and inputs u (order of ``output_spec``)."""
     n = A.mass.shape[0]
@@ -248,6 +276,11 @@ def evaluate(y, u, O, A, L, S, ydot, out, detail: bool):
         for e in range(L.cut_side.shape[1]):
             sd = L.cut_side[c, e]
             if sd == 0.0:
+                continue
+            if A.el_via[e + 1] > A.el_via[e]:
+                fx, fz, M = path_cut_load(y, n, A, e, S.tension[e], cs, L.cut_above[c], Px, Pz, M)
+                Fx += fx
+                Fz += fz
                 continue
             sa, sb = A.el_seg[e, 0], A.el_seg[e, 1]
             pax, paz, _, _, _, _ = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)

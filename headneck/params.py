@@ -102,6 +102,7 @@ class Muscle:
     option: str = ""     # optional element group ("" = always present; see [options])
     law: str = "kelvin_voigt"        # "kelvin_voigt" (Table 1) or "hill" (needs drive)
     drive: str = ""                  # activation drive of a Hill muscle (see [activation])
+    via: tuple = ()                  # via points (Point) from a to b: a curved path (de Jager 1996)
 
 
 @dataclass(frozen=True)
@@ -205,7 +206,8 @@ class ParameterSet:
 
 # ----------------------------------------------------------------------------------------------
 # Schema: for each table kind, its fields and how to read them.
-# Field readers: "str", "value:<bound>", "vec2:<bound>", "seg2:<bound>", "point", "seg", "pedicle"
+# Field readers: "str", "value:<bound>", "vec2:<bound>", "seg2:<bound>", "point", "points" (an
+# array of points), "seg", "pedicle"
 _SCHEMA: dict[str, dict[str, str]] = {
     "segments": {"name": "str", "mass": "value:mass", "inertia": "value:inertia",
                  "cg": "vec2:coordinate"},
@@ -228,7 +230,7 @@ _OPTIONAL_IN = {"ligaments", "muscles", "springs", "dampers", "facets"}
 _LAW_FIELDS = {   # per kind: optional law-specific fields and their readers
     "ligaments": {"law": "str", "stiffness": "value:stiffness", "toe": "value:length",
                   "failure": "value:length"},
-    "muscles": {"law": "str", "drive": "str"},
+    "muscles": {"law": "str", "drive": "str", "via": "points"},
 }
 _ELEMENT_LAWS = {"ligaments": {"rubber": (), "toe_linear": ("stiffness", "toe", "failure")},
                  "muscles": {"kelvin_voigt": (), "hill": ("drive",)}}
@@ -322,6 +324,10 @@ class _Reader:
                 self.fail(where, f"{fld}.point", f"expected [x, z], got {p!r}")
             px, pz = (self.number(where, f"{fld}.point", c, "coordinate") for c in p)
             return Point(seg, px, pz, self.source(where, fld, t["source"]))
+        if rd == "points":
+            if not isinstance(x, list) or not x:
+                self.fail(where, fld, f"expected a non-empty array of {{segment, point, source}}, got {x!r}")
+            return tuple(self.read(kind, where, f"{fld}[{i}]", "point", p) for i, p in enumerate(x))
         if rd == "pedicle":
             t = self.table(where, fld, x, (*_PEDICLE, "source"))
             vals = {k: self.number(where, f"{fld}.{k}", t[k], b) for k, b in _PEDICLE.items()}

@@ -62,7 +62,34 @@ FLEXORS = {"longus_colli", "longus_capitis", "scalenus_anterior", "scalenus_medi
 FLEXOR_SRC = ("flexor: anterior of the cervical joints (Vasavada, Li & Delp 1998 moment arms; "
               "Correia et al. 2020 flexor/extensor groups)")
 EXTENSOR_SRC = "extensor: posterior of the cervical joints (Vasavada, Li & Delp 1998; Correia et al. 2020)"
+VIA_SRC = ("derived: curved muscle path (de Jager 1996, SAE 962430; van der Horst 2002, thesis TU "
+           "Eindhoven: via points fixed to the vertebrae so that a muscle follows the neck's "
+           "curvature): one via point per vertebra the muscle passes, at the point of its initial "
+           "straight line nearest that vertebra's CG, fixed in the vertebra's frame (tools/make_active.py)")
 DAMPING = (1000.0, "derived: Mortensen, Vasavada & Merryweather 2018 bushing damping, 10% of the rotational stiffness (0.8-2.8 N m s/rad per level); 1000 N s/m per dashpot gives 0.5-1 N m s/rad per level, at or below it (docs/model.md section 7)")
+
+
+def via_points(mus: dict, cg: dict, order: list[str]) -> list[dict]:
+    """The via points of a muscle's curved path (VIA_SRC): for each segment strictly between its
+    two ends in the column, the point of the initial line a-b nearest that segment's CG, in the
+    segment's frame (the initial posture's frames are the global axes), ordered from a to b.
+    The path is straight in the initial posture, so the rest length does not change."""
+    sa, sb = mus["a"]["segment"], mus["b"]["segment"]
+    ia, ib = order.index(sa), order.index(sb)
+    pa = [cg[sa][k] + mus["a"]["point"][k] for k in (0, 1)]
+    pb = [cg[sb][k] + mus["b"]["point"][k] for k in (0, 1)]
+    d = [pb[0] - pa[0], pb[1] - pa[1]]
+    d2 = d[0] ** 2 + d[1] ** 2
+    step = 1 if ib > ia else -1
+    out, last = [], 0.0
+    for i in range(ia + step, ib, step):
+        c = cg[order[i]]
+        t = ((c[0] - pa[0]) * d[0] + (c[1] - pa[1]) * d[1]) / d2
+        t = min(max(t, last + 0.02), 0.98)          # strictly along the path, a to b
+        last = t
+        p = [pa[0] + t * d[0] - c[0], pa[1] + t * d[1] - c[1]]
+        out.append({"segment": order[i], "point": [round(p[0], 6), round(p[1], 6)], "source": VIA_SRC})
+    return out
 
 
 def v(value, source: str) -> dict:
@@ -113,10 +140,15 @@ def build() -> dict:
         lig["area"] = v(AREAS[lig["group"]] * 1e-6, f"{YOG} anatomical cross-section (stress outputs only)"
                         if lig["group"] in ("ALL", "PLL", "LF", "ISL", "CL") else
                         f"{ASSUMED}: cross-section for the stress outputs only (interspinous / 20 mm^2)")
+    cg = {seg["name"]: seg["cg"]["value"] for seg in raw["segments"]}
+    order = [seg["name"] for seg in raw["segments"]]
     for mus in raw["muscles"]:
         mus["law"] = "hill"
         flex = mus["group"] in FLEXORS
         mus["drive"] = "flexors" if flex else "extensors"
+        via = via_points(mus, cg, order)
+        if via:
+            mus["via"] = via
     for d in raw["dampers"]:
         d["damping"] = v(*DAMPING)
     order = ["meta", "solver", "options", "laws", "activation", "segments", "landmarks",

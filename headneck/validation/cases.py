@@ -247,20 +247,8 @@ class EnergyBalance:
 
 def _element_rates(model: Model, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Length (m) and rate of length change (m/s) of every element at state y."""
-    n, A = model.n_segments, model.arrays
-    q = y[:3 * n].reshape(n, 3)
-    v = y[3 * n:6 * n].reshape(n, 3)
-
-    def point(seg, rx, rz):
-        c, s = np.cos(q[seg, 2]), np.sin(q[seg, 2])
-        ox, oz = rx * c + rz * s, -rx * s + rz * c
-        return q[seg, 0] + ox, q[seg, 1] + oz, v[seg, 0] + v[seg, 2] * oz, v[seg, 1] - v[seg, 2] * ox
-
-    ax, az, vax, vaz = point(A.el_seg[:, 0], A.el_r[:, 0], A.el_r[:, 1])
-    bx, bz, vbx, vbz = point(A.el_seg[:, 1], A.el_r[:, 2], A.el_r[:, 3])
-    dx, dz = bx - ax, bz - az
-    L = np.hypot(dx, dz)
-    return L, ((vbx - vax) * dx + (vbz - vaz) * dz) / L
+    from ..energy import element_paths
+    return element_paths(model, y)
 
 
 def energy_balance(model: Model, result: Result, impact_point: Sequence[float] = (0.0, 0.0),
