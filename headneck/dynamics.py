@@ -21,7 +21,8 @@ from numba import njit
 from .elements import element_forces
 from .facets import facet_forces
 from .kinematics import segment_trig, torque
-from .laws import N_ONSET_STATES, C_DELAY, C_ONSET_ACCEL, C_ONSET_FILTER, C_TAU_ACT, C_TAU_DEACT
+from .laws import (C_DELAY, C_FEEDBACK_RATE, C_ONSET_ACCEL, C_ONSET_FILTER, C_TAU_ACT, C_TAU_DEACT,
+                   N_ONSET_STATES)
 
 G0 = 9.80665  # m/s^2, standard gravity (ISO 80000-3)
 N_INPUTS = 7  # torso.ax, torso.az, torso.alpha, impact.Fx, impact.Fz, 2 external activations
@@ -73,9 +74,12 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
 
     Onset: m' = (|a_torso| − m)/τ_f (a first-order filter of the torso's linear acceleration);
     s' = 1 once s > 0 or m > onset_accel, else 0 (a latch: s is the time since the onset).
-    Drive j: u_j = level_j once s > delay, else base_j (or the input excitation.<j>, clipped to
-    0-1, when O.external_activation); a_j' = (u_j − a_j)(u_j/τ_act + (1 − u_j)/τ_deact)
-    (first-order activation dynamics, Winters & Stark 1985; He et al. 1991)."""
+    Drive j: u_j = level_j + g_j (θ + T θ̇), clipped to 0-1, once s > delay, else base_j (or the
+    input excitation.<j>, clipped to 0-1, when O.external_activation); θ is the head's flexion
+    relative to the torso (segment 0), g_j the drive's feedback gain (1/rad; > 0 for extensors,
+    which flexion stretches) and T the rate time (a PD head-angle controller, Nemirovsky & van
+    Rooij 2010, Meijer et al. 2013; 0 gains give the plain step); a_j' = (u_j − a_j)(u_j/τ_act +
+    (1 − u_j)/τ_deact) (first-order activation dynamics, Winters & Stark 1985; He et al. 1991)."""
     nd = A.act_base.shape[0]
     if nd == 0:
         return
@@ -85,11 +89,15 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
     acc = math.sqrt(u[0] * u[0] + u[1] * u[1])
     ydot[k + nd] = (acc - m) / c[C_ONSET_FILTER]
     ydot[k + nd + 1] = 1.0 if (s > 0.0 or m > c[C_ONSET_ACCEL]) else 0.0
+    h = n - 1
+    err = (y[3 * h + 2] - y[2]) + c[C_FEEDBACK_RATE] * (y[3 * n + 3 * h + 2] - y[3 * n + 2])
     for j in range(nd):
         if O.external_activation:
             uj = min(1.0, max(0.0, u[5 + j])) if j < N_EXTERNAL_ACTIVATIONS else A.act_base[j]
+        elif s > c[C_DELAY]:    # after the reflex: the level plus the head-angle feedback
+            uj = min(1.0, max(0.0, A.act_level[j] + A.act_gain[j] * err))
         else:
-            uj = A.act_level[j] if s > c[C_DELAY] else A.act_base[j]
+            uj = A.act_base[j]
         ydot[k + j] = (uj - y[k + j]) * (uj / c[C_TAU_ACT] + (1.0 - uj) / c[C_TAU_DEACT])
 
 

@@ -43,11 +43,14 @@ CONSTANTS: tuple[tuple[str, str], ...] = (
     ("activation", "onset_filter"), # s, time constant of that filter
     ("activation", "delay"),        # s, reflex delay from the onset
     ("contact", "alpha"),           # s/m, Hunt & Crossley 1975 contact damping (0: conservative)
+    ("activation", "feedback_rate"),  # s, rate (derivative) time of the head-angle feedback
 )
 C = {f"{t}.{k}": i for i, (t, k) in enumerate(CONSTANTS)}
 (C_LIG_A, C_LIG_B, C_LIG_BB, C_LIG_C, C_MUS_K, C_MUS_C, C_HILL_GAMMA, C_HILL_KPE, C_HILL_EPS0,
  C_HILL_AF, C_HILL_FLEN, C_HILL_VMAX, C_HILL_SMAX, C_TAU_ACT, C_TAU_DEACT, C_ONSET_ACCEL,
- C_ONSET_FILTER, C_DELAY, C_CONTACT_ALPHA) = range(len(CONSTANTS))
+ C_ONSET_FILTER, C_DELAY, C_CONTACT_ALPHA, C_FEEDBACK_RATE) = range(len(CONSTANTS))
+#: Constants a table may omit (their default, 0, switches the term off).
+OPTIONAL_CONSTANTS: frozenset[tuple[str, str]] = frozenset({("activation", "feedback_rate")})
 #: Keys each [laws.<table>] must have when it is present.
 TABLES: dict[str, tuple[str, ...]] = {}
 for _t, _k in CONSTANTS:

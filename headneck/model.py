@@ -47,6 +47,7 @@ class Arrays(NamedTuple):
     el_via: np.ndarray      # (ne + 1,) int64: element e's via points are rows el_via[e]:el_via[e+1]
     via_seg: np.ndarray     # (nv,) int64 segment of each via point
     via_r: np.ndarray       # (nv, 2) via points in their segments' moving frames, m
+    act_gain: np.ndarray    # (nd,) head-angle feedback gain of each drive after the reflex, 1/rad
 
 
 @dataclass(frozen=True)
@@ -187,6 +188,8 @@ def compile_model(ps: ParameterSet) -> Model:
     act = ps.activation.get("drives", {})
     act_base = np.array([act[d]["base"].value for d in drives], dtype=float)
     act_level = np.array([act[d]["level"].value for d in drives], dtype=float)
+    act_gain = np.array([act[d]["feedback"].value if "feedback" in act[d] else 0.0 for d in drives],
+                        dtype=float)
 
     nf = len(ps.facets)
     fc_seg = np.zeros((nf, 2), dtype=np.int64)
@@ -213,7 +216,8 @@ def compile_model(ps: ParameterSet) -> Model:
     arrays = Arrays(mass, inertia, p0, el_seg, el_r, el_law, el_k, el_c, el_L0, el_p, el_drive,
                     consts, fc_seg, fc_up, fc_lo, fc_k, fc_side, act_base, act_level, el_via,
                     np.array([idx[p.segment] for p in via], dtype=np.int64),
-                    np.array([(p.x, p.z) for p in via], dtype=float).reshape(len(via), 2))
+                    np.array([(p.x, p.z) for p in via], dtype=float).reshape(len(via), 2),
+                    act_gain)
     landmarks = {lm.name: (idx[lm.point.segment], (lm.point.x, lm.point.z)) for lm in ps.landmarks}
     model = Model(ps, arrays, names, tuple(r[0] for r in rows), tuple(r[1] for r in rows),
                   tuple(r[2] for r in rows), tuple(r[3] for r in rows),

@@ -23,6 +23,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from .errors import ParameterError
+from .laws import OPTIONAL_CONSTANTS
 from .laws import TABLES as LAW_TABLES
 
 DEFAULT_FILE = Path(__file__).parent / "data" / "reber1979.toml"
@@ -43,6 +44,7 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "law": (0.0, 1e9),                # law constants
     "step": (1e-7, 1e-2),             # s, integration step
     "fraction": (0.0, 1.0),           # activation levels
+    "gain": (-1e3, 1e3),              # 1/rad, feedback gains
 }
 
 
@@ -436,16 +438,21 @@ def _read_activation(r: _Reader, raw: Any) -> dict:
     [activation.drives.NAME] = {base, level} (activation 0-1 before and after the reflex)."""
     if raw is None:
         return {}
-    t = r.table("activation", "-", raw, (*_ACTIVATION, "drives"))
-    out: dict = {k: r.read("activation", "activation", k, "value:law", t[k]) for k in _ACTIVATION}
+    opt = {k for t_, k in OPTIONAL_CONSTANTS if t_ == "activation"}
+    t = r.table("activation", "-", raw, (*(k for k in _ACTIVATION if k not in opt), "drives"), opt)
+    out: dict = {k: r.read("activation", "activation", k, "value:law", t[k]) for k in _ACTIVATION
+                 if k in t}
     drives = t["drives"]
     if not isinstance(drives, dict) or not drives:
         r.fail("activation", "drives", "expected a table of NAME = {base, level}")
     out["drives"] = {}
     for name, d in drives.items():
-        d = r.table(f"activation.drives.{name}", "-", d, ("base", "level"))
+        d = r.table(f"activation.drives.{name}", "-", d, ("base", "level"), ("feedback",))
         out["drives"][name] = {k: r.read("activation", f"activation.drives.{name}", k,
                                          "value:fraction", d[k]) for k in ("base", "level")}
+        if "feedback" in d:     # 1/rad: u += feedback (θ + T θ̇), θ the head-torso flexion
+            out["drives"][name]["feedback"] = r.read("activation", f"activation.drives.{name}",
+                                                     "feedback", "value:gain", d["feedback"])
     return out
 
 
