@@ -452,7 +452,7 @@ SHIM_ERRORS = (
 HEADNECK_ERRORS = (
     ("fmi2SetReal", "a NaN or infinite input (names the variable, the value and the time)",
      "fmi2Error", "unchanged (value rejected; fmi2DoStep is refused while it stands)"),
-    ("fmi2SetReal", "a parameter NaN/infinite, substep &le; 0, a scale.* factor &lt; 0",
+    ("fmi2SetReal", "a parameter NaN/infinite, substep &le; 0, a scale.* factor &le; 0",
      "fmi2Error", "unchanged (value rejected)"),
     ("fmi2SetReal, fmi2SetBoolean, fmi2SetString", "a fixed parameter after initialization "
      "(changing substep, the parameter file... never restarts the run)", "fmi2Error", "unchanged"),

@@ -97,15 +97,8 @@ def replay_states(r: Result, headneck_params: dict, indices: list[int]):
     from headneck import params as hparams
     pf = headneck_params.get("parameter_file") or None
     ps = load_parameters(pf)
-    scale_map = {"scale.muscle_area": [("muscles", "area", None)],
-                 "scale.ligament_area": [("ligaments", "area", None)],
-                 "scale.disk_stiffness": [("springs", "stiffness", "disk")],
-                 "scale.damping": [("dampers", "damping", None), ("muscles", "damping", None)]}
-    for key, targets in scale_map.items():
-        f = float(headneck_params.get(key, 1.0))
-        if f != 1.0:
-            for kind, fld, st in targets:
-                ps = hparams.scale(ps, kind, fld, f, **({"structure": st} if st else {}))
+    ps = hparams.apply_scale_factors(ps, {f.name: float(headneck_params.get(f.name, 1.0))
+                                          for f in hparams.SCALE_FACTORS})
     model = compile_model(ps)
     sim = Simulator(model, dt=float(headneck_params.get("substep", 1e-4)),
                     gravity=bool(headneck_params.get("gravity", False)),

@@ -12,16 +12,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping, NoReturn
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
+from . import schema as S
 from .errors import ParameterError
 from .laws import OPTIONAL_CONSTANTS
 from .laws import TABLES as LAW_TABLES
@@ -45,6 +40,10 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "step": (1e-7, 1e-2),             # s, integration step
     "fraction": (0.0, 1.0),           # activation levels
     "gain": (-1e3, 1e3),              # 1/rad, feedback gains
+    "positive": (0.0, 1e9),           # law constants the laws divide by (lower end excluded)
+    "plateau": (1.0, 10.0),           # eccentric force plateau, x F_max (Thelen 2003: 1.4-1.8)
+    "time_constant": (0.0, 10.0),     # s, activation and filter time constants (lower end excluded)
+    "delay": (0.0, 10.0),             # s, reflex delay
 }
 
 
@@ -207,210 +206,230 @@ class ParameterSet:
 
 
 # ----------------------------------------------------------------------------------------------
-# Schema: for each table kind, its fields and how to read them.
-# Field readers: "str", "value:<bound>", "vec2:<bound>", "seg2:<bound>", "point", "points" (an
-# array of points), "seg", "pedicle"
-_SCHEMA: dict[str, dict[str, str]] = {
-    "segments": {"name": "str", "mass": "value:mass", "inertia": "value:inertia",
-                 "cg": "vec2:coordinate"},
-    "landmarks": {"name": "str", "point": "point"},
-    "ligaments": {"name": "str", "group": "str", "level": "str", "a": "point", "b": "point",
-                  "area": "value:area"},
-    "muscles": {"name": "str", "group": "str", "a": "point", "b": "point", "area": "value:area",
-                "damping": "value:damping"},
-    "springs": {"name": "str", "structure": "str", "level": "str", "a": "point", "b": "point",
-                "stiffness": "value:stiffness"},
-    "dampers": {"name": "str", "structure": "str", "level": "str", "a": "point", "b": "point",
-                "damping": "value:damping"},
-    "facets": {"name": "str", "kind": "str", "upper": "seg", "lower": "seg", "upper_surface": "seg2:coordinate",
-               "lower_surface": "seg2:coordinate", "pedicle": "pedicle"},
-    "disks": {"name": "str", "upper": "seg", "lower": "seg", "center": "vec2:coordinate",
-              "axis_angle": "value:angle"},
+# The schema of a parameter file: every table, key, type and bound, in one place
+# (headneck.schema checks a parsed file against it; cross-references are checked after).
+#: Bounds whose lower end is excluded: quantities the laws divide by or need strictly positive.
+OPEN_BELOW = frozenset({"positive", "time_constant"})
+
+#: Bound of each law constant ([laws.<table>] and [activation]); "law" unless named here.
+CONSTANT_BOUNDS: dict[tuple[str, str], str] = {
+    ("hill", "gamma"): "positive", ("hill", "k_pe"): "positive", ("hill", "eps0"): "positive",
+    ("hill", "a_f"): "positive", ("hill", "f_len"): "plateau", ("hill", "v_max"): "positive",
+    ("hill", "sigma_max"): "positive", ("activation", "tau_act"): "time_constant",
+    ("activation", "tau_deact"): "time_constant", ("activation", "onset_filter"): "time_constant",
+    ("activation", "delay"): "delay",
 }
-_OPTIONAL = {"option"}   # fields an element may omit (its default applies)
-_OPTIONAL_IN = {"ligaments", "muscles", "springs", "dampers", "facets"}
-_LAW_FIELDS = {   # per kind: optional law-specific fields and their readers
-    "ligaments": {"law": "str", "stiffness": "value:stiffness", "toe": "value:length",
-                  "failure": "value:length"},
-    "muscles": {"law": "str", "drive": "str", "via": "points"},
-}
-_ELEMENT_LAWS = {"ligaments": {"rubber": (), "toe_linear": ("stiffness", "toe", "failure")},
-                 "muscles": {"kelvin_voigt": (), "hill": ("drive",)}}
-_CLASSES = {"segments": Segment, "landmarks": Landmark, "ligaments": Ligament, "muscles": Muscle,
-            "springs": Spring, "dampers": Damper, "facets": Facet, "disks": Disk}
-_STRUCTURES = {"springs": ("disk", "facet", "thorax"), "dampers": ("disk", "facet", "pure")}
-_KINDS = {"facets": ("facet", "endplate", "chin_chest", "posterior_stop")}
+
+#: Landmarks every set needs: the upper- and lower-neck loads (neck.upper.*, neck.lower.*) and
+#: the injury criteria computed from them are reported at these points.
+REQUIRED_LANDMARKS: tuple[str, ...] = ("occipital_condyle", "c7_t1")
+
 _LAWS = {t: keys for t, keys in LAW_TABLES.items() if t != "activation"}
 _ACTIVATION = LAW_TABLES["activation"]
+_ELEMENT_LAWS = {"ligaments": {"rubber": (), "toe_linear": ("stiffness", "toe", "failure")},
+                 "muscles": {"kelvin_voigt": (), "hill": ("drive",)}}
 _LAW_TABLE_OF = {("ligaments", "rubber"): "ligament", ("muscles", "kelvin_voigt"): "muscle",
                  ("muscles", "hill"): "hill"}
 _PEDICLE = {"L1": "length", "d1": "diameter", "L2": "length", "d2": "diameter",
             "alpha": "angle", "E": "modulus"}
-_TOP = {"meta", "laws", "table2", "options", "solver", "activation", *_SCHEMA}
-_SOLVER = {"dt": "step"}
+_ELEMENT_KINDS = ("segments", "landmarks", "ligaments", "muscles", "springs", "dampers",
+                  "facets", "disks")
 
 
-class _Reader:
-    """Reads one file; every error names file, element and field."""
+def _num(bound: str) -> S.Num:
+    lo, hi = BOUNDS[bound]
+    return S.Num(lo, hi, bound, bound in OPEN_BELOW)
+
+
+def _value(bound: str) -> S.Table:
+    """``{value = <number>, source = "..."}``."""
+    return S.Table({"value": _num(bound), "source": _SOURCE},
+                   build=lambda d: Value(d["value"], d["source"]))
+
+
+def _vector(bound: str, pairs: bool = False) -> S.Table:
+    """``{value = [x, z], ...}`` or, with pairs, ``{value = [[x1, z1], [x2, z2]], ...}``."""
+    xz = S.Vec(2, _num(bound), "[x, z]")
+    v = S.Vec(2, xz, "[[x1, z1], [x2, z2]]") if pairs else xz
+    return S.Table({"value": v, "source": _SOURCE}, build=lambda d: Value(d["value"], d["source"]))
+
+
+_SOURCE = S.Str()
+_NAME = S.Str()
+_POINT = S.Table({"segment": S.Str(), "point": S.Vec(2, _num("coordinate"), "[x, z]"),
+                  "source": _SOURCE},
+                 build=lambda d: Point(d["segment"], d["point"][0], d["point"][1], d["source"]))
+_PEDICLE_SPEC = S.Table({**{k: _num(b) for k, b in _PEDICLE.items()}, "source": _SOURCE},
+                        build=lambda d: Pedicle(**d))
+_OPTION = {"option": S.Str()}   # an element of an optional group names it
+_ENDS = {"a": _POINT, "b": _POINT}
+
+
+def _element(cls: type, fields: dict, optional: dict | None = None) -> S.Array:
+    return S.Array(S.Table(fields, optional or {}, build=lambda d: cls(**d), label="name"))
+
+
+def _constants(table: str, keys: Iterable[str], extra: dict | None = None) -> S.Table:
+    """A table of law constants (``[laws.<table>]``, ``[activation]``): each a value in its
+    bound (CONSTANT_BOUNDS, else "law"); those of laws.OPTIONAL_CONSTANTS may be left out."""
+    spec = {c: _value(CONSTANT_BOUNDS.get((table, c), "law")) for c in keys}
+    optional = {c: v for c, v in spec.items() if (table, c) in OPTIONAL_CONSTANTS}
+    required = {c: v for c, v in spec.items() if c not in optional}
+    return S.Table({**required, **(extra or {})}, optional, section=True)
+
+
+#: Every element table: required and optional keys with their types and bounds.
+ELEMENT_SCHEMA: dict[str, S.Array] = {
+    "segments": _element(Segment, {"name": _NAME, "mass": _value("mass"),
+                                   "inertia": _value("inertia"), "cg": _vector("coordinate")}),
+    "landmarks": _element(Landmark, {"name": _NAME, "point": _POINT}),
+    "ligaments": _element(Ligament, {"name": _NAME, "group": S.Str(), "level": S.Str(), **_ENDS,
+                                     "area": _value("area")},
+                          {**_OPTION, "law": S.Str(tuple(_ELEMENT_LAWS["ligaments"])),
+                           "stiffness": _value("stiffness"), "toe": _value("length"),
+                           "failure": _value("length")}),
+    "muscles": _element(Muscle, {"name": _NAME, "group": S.Str(), **_ENDS, "area": _value("area"),
+                                 "damping": _value("damping")},
+                        {**_OPTION, "law": S.Str(tuple(_ELEMENT_LAWS["muscles"])),
+                         "drive": S.Str(), "via": S.Array(_POINT, min_items=1, build=tuple)}),
+    "springs": _element(Spring, {"name": _NAME, "structure": S.Str(("disk", "facet", "thorax")),
+                                 "level": S.Str(), **_ENDS, "stiffness": _value("stiffness")},
+                        _OPTION),
+    "dampers": _element(Damper, {"name": _NAME, "structure": S.Str(("disk", "facet", "pure")),
+                                 "level": S.Str(), **_ENDS, "damping": _value("damping")},
+                        _OPTION),
+    "facets": _element(Facet, {"name": _NAME,
+                               "kind": S.Str(("facet", "endplate", "chin_chest", "posterior_stop")),
+                               "upper": S.Str(), "lower": S.Str(),
+                               "upper_surface": _vector("coordinate", pairs=True),
+                               "lower_surface": _vector("coordinate", pairs=True),
+                               "pedicle": _PEDICLE_SPEC}, _OPTION),
+    "disks": _element(Disk, {"name": _NAME, "upper": S.Str(), "lower": S.Str(),
+                             "center": _vector("coordinate"), "axis_angle": _value("angle")}),
+}
+
+#: The whole file.
+FILE_SCHEMA = S.Table(
+    {"meta": S.Map(S.Str(), what='key = "text"'),
+     "laws": S.Table({}, {t: _constants(t, keys) for t, keys in _LAWS.items()}, section=True),
+     "segments": ELEMENT_SCHEMA["segments"]},
+    {**{k: v for k, v in ELEMENT_SCHEMA.items() if k != "segments"},
+     "table2": S.Map(S.Str(), what="segment = justification"),
+     "options": S.Map(S.Table({"enabled": S.Bool(), "description": S.Str()}, section=True),
+                      what="NAME = {enabled, description}"),
+     "solver": S.Table({}, {"dt": _value("step")}, section=True),
+     "activation": _constants("activation", _ACTIVATION, {
+         "drives": S.Map(S.Table({"base": _value("fraction"), "level": _value("fraction")},
+                                 {"feedback": _value("gain")}, section=True),   # 1/rad
+                         min_items=1, what="NAME = {base, level}")})},
+    section=True)
+
+
+class _Fail:
+    """Raises ParameterError ``file: element: field: what`` (one line)."""
 
     def __init__(self, path: str):
         self.path = path
-        self.segments: set[str] = set()
-        self.options: dict[str, Option] = {}
-        self.drives: set[str] = set()
 
-    def fail(self, where: str, fld: str, what: str) -> None:
+    def __call__(self, where: str, fld: str, what: str) -> NoReturn:
         raise ParameterError(f"{self.path}: {where}: {fld}: {what}")
 
-    def number(self, where: str, fld: str, x: Any, bound: str) -> float:
-        if isinstance(x, bool) or not isinstance(x, (int, float)):
-            self.fail(where, fld, f"expected a number, got {type(x).__name__} {x!r}")
-        x = float(x)
-        lo, hi = BOUNDS[bound]
-        if not math.isfinite(x) or not lo <= x <= hi:
-            self.fail(where, fld, f"{x!r} outside the physical bounds [{lo:g}, {hi:g}] ({bound})")
-        return x
 
-    def table(self, where: str, fld: str, x: Any, keys: Iterable[str],
-              optional: Iterable[str] = ()) -> dict:
-        if not isinstance(x, dict):
-            self.fail(where, fld, f"expected a table, got {type(x).__name__}")
-        keys, optional = set(keys), set(optional)
-        unknown = set(x) - keys - optional
-        if unknown:
-            self.fail(where, fld, f"unknown key(s) {sorted(unknown)}; valid: {sorted(keys | optional)}")
-        missing = keys - set(x)
-        if missing:
-            self.fail(where, fld, f"missing key(s) {sorted(missing)}")
-        return x
-
-    def source(self, where: str, fld: str, s: Any) -> str:
-        if not isinstance(s, str) or not s.strip():
-            self.fail(where, fld, "every value needs a non-empty 'source' string")
-        return s
-
-    def read(self, kind: str, where: str, fld: str, spec: str, x: Any) -> Any:
-        rd, _, bound = spec.partition(":")
-        if rd == "str":
-            if not isinstance(x, str) or not x:
-                self.fail(where, fld, f"expected a non-empty string, got {x!r}")
-            if kind in _STRUCTURES and fld == "structure" and x not in _STRUCTURES[kind]:
-                self.fail(where, fld, f"{x!r} is not one of {_STRUCTURES[kind]}")
-            if kind in _KINDS and fld == "kind" and x not in _KINDS[kind]:
-                self.fail(where, fld, f"{x!r} is not one of {_KINDS[kind]}")
-            return x
-        if rd == "seg":
-            if x not in self.segments:
-                self.fail(where, fld, f"segment {x!r} does not exist; segments: {sorted(self.segments)}")
-            return x
-        if rd == "value":
-            t = self.table(where, fld, x, ("value", "source"))
-            return Value(self.number(where, fld, t["value"], bound), self.source(where, fld, t["source"]))
-        if rd in ("vec2", "seg2"):
-            t = self.table(where, fld, x, ("value", "source"))
-            v = t["value"]
-            shape_ok = (isinstance(v, list) and len(v) == 2 and
-                        (rd == "vec2" or all(isinstance(p, list) and len(p) == 2 for p in v)))
-            if not shape_ok:
-                self.fail(where, fld, f"expected {'[x, z]' if rd == 'vec2' else '[[x1, z1], [x2, z2]]'}, got {v!r}")
-            if rd == "vec2":
-                val = [self.number(where, fld, c, bound) for c in v]
-            else:
-                val = [[self.number(where, fld, c, bound) for c in p] for p in v]
-            return Value(val, self.source(where, fld, t["source"]))
-        if rd == "point":
-            t = self.table(where, fld, x, ("segment", "point", "source"))
-            seg = self.read(kind, where, f"{fld}.segment", "seg", t["segment"])
-            p = t["point"]
-            if not (isinstance(p, list) and len(p) == 2):
-                self.fail(where, f"{fld}.point", f"expected [x, z], got {p!r}")
-            px, pz = (self.number(where, f"{fld}.point", c, "coordinate") for c in p)
-            return Point(seg, px, pz, self.source(where, fld, t["source"]))
-        if rd == "points":
-            if not isinstance(x, list) or not x:
-                self.fail(where, fld, f"expected a non-empty array of {{segment, point, source}}, got {x!r}")
-            return tuple(self.read(kind, where, f"{fld}[{i}]", "point", p) for i, p in enumerate(x))
-        if rd == "pedicle":
-            t = self.table(where, fld, x, (*_PEDICLE, "source"))
-            vals = {k: self.number(where, f"{fld}.{k}", t[k], b) for k, b in _PEDICLE.items()}
-            return Pedicle(**vals, source=self.source(where, fld, t["source"]))
-        raise AssertionError(spec)  # pragma: no cover
-
-    def element(self, kind: str, i: int, raw: Any) -> Any:
-        if not isinstance(raw, dict):
-            self.fail(f"{kind}[{i}]", "-", "expected a table")
-        where = f"{kind}[{i}] {raw.get('name', '?')!s}"
-        opt = (_OPTIONAL if kind in _OPTIONAL_IN else set()) | set(_LAW_FIELDS.get(kind, {}))
-        t = self.table(where, "-", raw, _SCHEMA[kind], opt)
-        vals = {f: self.read(kind, where, f, spec, t[f]) for f, spec in _SCHEMA[kind].items()}
-        for f, spec in _LAW_FIELDS.get(kind, {}).items():
-            if f in t:
-                vals[f] = self.read(kind, where, f, spec, t[f])
-        if kind in _ELEMENT_LAWS:
-            law = vals.get("law", next(iter(_ELEMENT_LAWS[kind])))
-            if law not in _ELEMENT_LAWS[kind]:
-                self.fail(where, "law", f"{law!r} is not one of {sorted(_ELEMENT_LAWS[kind])}")
-            need = [f for f in _ELEMENT_LAWS[kind][law] if f not in vals]
-            if need:
-                self.fail(where, need[0], f"law {law!r} needs {', '.join(need)}")
-            if law == "hill" and vals["drive"] not in self.drives:
-                self.fail(where, "drive", f"{vals['drive']!r} is not a drive of [activation.drives]; "
-                                          f"drives: {sorted(self.drives) or 'none'}")
-        if "option" in t:
-            name = t["option"]
-            if name not in self.options:
-                self.fail(where, "option", f"{name!r} is not declared in [options]; declared: "
-                                           f"{sorted(self.options) or 'none'}")
-            vals["option"] = name
-        return _CLASSES[kind](**vals)
-
-    def read_options(self, raw: Any) -> dict[str, Option]:
-        """[options.NAME] = {enabled = bool, description = "..."}."""
-        if not isinstance(raw, dict):
-            self.fail("options", "-", "expected a table of NAME = {enabled, description}")
-        out = {}
-        for name, t in raw.items():
-            t = self.table(f"options.{name}", "-", t, ("enabled", "description"))
-            if not isinstance(t["enabled"], bool):
-                self.fail(f"options.{name}", "enabled", f"expected true or false, got {t['enabled']!r}")
-            if not isinstance(t["description"], str) or not t["description"].strip():
-                self.fail(f"options.{name}", "description", "expected a non-empty string")
-            out[name] = Option(name, t["enabled"], t["description"])
-        return out
+def _segment_refs(el: Any, flds: Iterable[str]) -> Iterable[tuple[str, str]]:
+    """(field, segment name) of every segment an element names in flds: a name, a Point or a
+    tuple of Points (via points)."""
+    for f in flds:
+        v = getattr(el, f)
+        if isinstance(v, tuple):
+            yield from ((f"{f}[{i}].segment", p.segment) for i, p in enumerate(v))
+        elif isinstance(v, Point):
+            yield f"{f}.segment", v.segment
+        else:
+            yield f, v
 
 
-def _validate_links(r: _Reader, ps: ParameterSet) -> None:
+def _check_references(fail: _Fail, doc: dict) -> None:
+    """What the schema cannot see: segment, drive and option names each element refers to, and
+    the fields its law needs."""
+    segments = {s.name for s in doc["segments"]}
+    drives = set(doc.get("activation", {}).get("drives", {}))
+    options = set(doc.get("options", {}))
+    refs = {"ligaments": ("a", "b"), "muscles": ("a", "b", "via"), "springs": ("a", "b"),
+            "dampers": ("a", "b"), "landmarks": ("point",), "facets": ("upper", "lower"),
+            "disks": ("upper", "lower")}
+    for kind, flds in refs.items():
+        for i, el in enumerate(doc.get(kind, ())):
+            where = f"{kind}[{i}] {el.name}"
+            for f, seg in _segment_refs(el, flds):
+                if seg not in segments:
+                    fail(where, f, f"segment {S.short(seg)} does not exist; segments: "
+                                   f"{sorted(segments)}")
+            opt = getattr(el, "option", "")
+            if opt and opt not in options:
+                fail(where, "option", f"{S.short(opt)} is not declared in [options]; declared: "
+                                      f"{sorted(options) or 'none'}")
+            if kind in _ELEMENT_LAWS:
+                need = [f for f in _ELEMENT_LAWS[kind][el.law] if getattr(el, f) in (None, "")]
+                if need:
+                    fail(where, need[0], f"law {el.law!r} needs {', '.join(need)}")
+                if el.law == "hill" and el.drive not in drives:
+                    fail(where, "drive", f"{S.short(el.drive)} is not a drive of [activation.drives]; "
+                                         f"drives: {sorted(drives) or 'none'}")
+
+
+def _check_laws(fail: _Fail, out: dict, laws: dict, activation: dict) -> None:
+    """Every law an element in the set uses has its constants."""
+    for kind in _ELEMENT_LAWS:
+        for el in out[kind]:
+            table = _LAW_TABLE_OF.get((kind, el.law))
+            if table and table not in laws:
+                fail(f"{kind} {el.name}", "law", f"law {el.law!r} needs the table [laws.{table}]")
+            if el.law == "hill" and not activation:
+                fail(f"{kind} {el.name}", "law", "a Hill muscle needs the table [activation]")
+
+
+def _check_landmarks(fail: _Fail, ps: "ParameterSet") -> None:
+    """The landmarks of the neck load outputs are there (else the run would end without them)."""
+    missing = [n for n in REQUIRED_LANDMARKS if n not in {lm.name for lm in ps.landmarks}]
+    if missing:
+        fail("landmarks", "-", f"missing [[landmarks]] {', '.join(missing)}: the upper- and "
+                               "lower-neck loads (neck.upper.*, neck.lower.*) and the neck criteria "
+                               "are reported at them")
+
+
+def _validate_links(fail: _Fail, ps: ParameterSet) -> None:
     """Cross-element checks: unique names, distinct segments, non-degenerate geometry."""
     seen: dict[str, str] = {}
     for kind in ("segments", "landmarks", "ligaments", "muscles", "springs", "dampers"):
         for el in getattr(ps, kind):
             key = el.name
             if key in seen:
-                r.fail(f"{kind} {el.name}", "name", f"duplicate name (also in {seen[key]})")
+                fail(f"{kind} {el.name}", "name", f"duplicate name (also in {seen[key]})")
             seen[key] = kind
     for kind in ("facets", "disks"):
         names = [f"{getattr(el, 'kind', '')}.{el.name}" for el in getattr(ps, kind)]
         dup = {n for n in names if names.count(n) > 1}
         if dup:
-            r.fail(f"{kind} {sorted(dup)[0]}", "name", "duplicate name")
+            fail(f"{kind} {sorted(dup)[0]}", "name", "duplicate name")
     cg = {s.name: s.cg.value for s in ps.segments}
     for kind in ("ligaments", "muscles", "springs", "dampers"):
         for el in getattr(ps, kind):
             if el.a.segment == el.b.segment:
-                r.fail(f"{kind} {el.name}", "b.segment", "both ends on the same segment")
-            pa = [cg[el.a.segment][0] + el.a.x, cg[el.a.segment][1] + el.a.z]
-            pb = [cg[el.b.segment][0] + el.b.x, cg[el.b.segment][1] + el.b.z]
-            if math.dist(pa, pb) < 1e-4:
-                r.fail(f"{kind} {el.name}", "a/b", "attachment points coincide (rest length < 0.1 mm)")
+                fail(f"{kind} {el.name}", "b.segment", "both ends on the same segment")
+            path = [el.a, *getattr(el, "via", ()), el.b]    # a, via points, b
+            xz = [(cg[p.segment][0] + p.x, cg[p.segment][1] + p.z) for p in path]
+            if sum(math.dist(p, q) for p, q in zip(xz, xz[1:])) < 1e-4:
+                fail(f"{kind} {el.name}", "a/b" if len(path) == 2 else "a/via/b",
+                     "attachment points coincide (rest length < 0.1 mm)")
     for f in ps.facets:
         if f.upper == f.lower:
-            r.fail(f"facets {f.name}", "lower", "upper and lower are the same segment")
+            fail(f"facets {f.name}", "lower", "upper and lower are the same segment")
         for fld in ("upper_surface", "lower_surface"):
             (x1, z1), (x2, z2) = getattr(f, fld).value
             if math.hypot(x2 - x1, z2 - z1) < 1e-4:
-                r.fail(f"facets {f.name}", fld, "surface shorter than 0.1 mm")
+                fail(f"facets {f.name}", fld, "surface shorter than 0.1 mm")
     if len(ps.segments) < 2:
-        r.fail("segments", "-", "at least a base and one moving segment are needed")
+        fail("segments", "-", "at least a base and one moving segment are needed")
 
 
 def builtin_sets() -> dict[str, Path]:
@@ -426,131 +445,119 @@ def resolve(name_or_path: str | Path | None) -> Path:
     text = str(name_or_path)
     if text in sets:
         return sets[text]
+    if "\x00" in text:
+        raise ParameterError(f"{S.short(text)}: a file name cannot contain a NUL character")
     path = Path(text)
-    if not path.suffix and not path.exists() and "/" not in text:
+    try:
+        exists = path.exists()
+    except (OSError, ValueError) as e:
+        raise ParameterError(f"{S.short(text)}: cannot read parameter file ({e})") from None
+    if not path.suffix and not exists and "/" not in text:
         raise ParameterError(f"{text}: no built-in parameter set or file of that name; "
                              f"built-in sets: {sorted(sets)}")
     return path
-
-
-def _read_activation(r: _Reader, raw: Any) -> dict:
-    """[activation]: the constants of headneck.laws (table "activation") as Values, and
-    [activation.drives.NAME] = {base, level} (activation 0-1 before and after the reflex)."""
-    if raw is None:
-        return {}
-    opt = {k for t_, k in OPTIONAL_CONSTANTS if t_ == "activation"}
-    t = r.table("activation", "-", raw, (*(k for k in _ACTIVATION if k not in opt), "drives"), opt)
-    out: dict = {k: r.read("activation", "activation", k, "value:law", t[k]) for k in _ACTIVATION
-                 if k in t}
-    drives = t["drives"]
-    if not isinstance(drives, dict) or not drives:
-        r.fail("activation", "drives", "expected a table of NAME = {base, level}")
-    out["drives"] = {}
-    for name, d in drives.items():
-        d = r.table(f"activation.drives.{name}", "-", d, ("base", "level"), ("feedback",))
-        out["drives"][name] = {k: r.read("activation", f"activation.drives.{name}", k,
-                                         "value:fraction", d[k]) for k in ("base", "level")}
-        if "feedback" in d:     # 1/rad: u += feedback (θ + T θ̇), θ the head-torso flexion
-            out["drives"][name]["feedback"] = r.read("activation", f"activation.drives.{name}",
-                                                     "feedback", "value:gain", d["feedback"])
-    return out
 
 
 def load_parameters(path: str | Path | None = None,
                     options: dict[str, bool] | None = None) -> ParameterSet:
     """Load and validate a parameter set: a built-in name (``reber1979``, ...), a file path,
     or None for the default. ``options`` switches optional element groups on or off
-    (``{"endplate_contact": True}``), overriding the file's ``[options]``."""
+    (``{"endplate_contact": True}``), overriding the file's ``[options]``. Every problem of the
+    file (size, encoding, TOML syntax, nesting, keys, types, bounds, references) is one
+    ParameterError line naming the file (see :mod:`headneck.schema`)."""
     path = resolve(path)
     name = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ParameterError(f"{name}: cannot read parameter file ({e.strerror or e})") from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ParameterError(f"{name}: not valid TOML: {e}") from None
-    return parse_parameters(raw, name, options)
+    text = S.read_text(path, ParameterError, "parameter file")
+    return parse_parameters(S.parse_toml(text, name, ParameterError), name, options)
 
 
 def parse_parameters(raw: dict, name: str = "<parameters>",
                      options: dict[str, bool] | None = None) -> ParameterSet:
-    """Validate a parameter dictionary (as read from TOML) into a :class:`ParameterSet`.
-    Elements of a disabled optional group are left out (see :func:`load_parameters`)."""
-    r = _Reader(name)
-    unknown = set(raw) - _TOP
-    if unknown:
-        r.fail("top level", "-", f"unknown table(s) {sorted(unknown)}; valid: {sorted(_TOP)}")
-    for req in ("meta", "laws", "segments"):
-        if req not in raw:
-            r.fail("top level", req, "missing")
-    laws: dict[str, dict[str, Value]] = {}
-    lt = r.table("laws", "-", raw["laws"], (), _LAWS)
-    for law, consts in ((k, v) for k, v in _LAWS.items() if k in lt):
-        t = r.table(f"laws.{law}", "-", lt[law], consts)
-        laws[law] = {c: r.read("laws", f"laws.{law}", c, "value:law", t[c]) for c in consts}
-    r.options = r.read_options(raw.get("options", {}))
-    activation = _read_activation(r, raw.get("activation"))
-    r.drives = set(activation.get("drives", {}))
+    """Validate a parameter dictionary (as read from TOML) into a :class:`ParameterSet`:
+    the schema (:data:`FILE_SCHEMA`: keys, types, bounds), then the references between
+    elements, the laws they need, the neck landmarks and the geometry. Elements of a disabled
+    optional group are left out (see :func:`load_parameters`)."""
+    fail = _Fail(name)
+    doc = S.validate(FILE_SCHEMA, raw, name, ParameterError)
+    _check_references(fail, doc)
+    opts = {k: Option(k, o["enabled"], o["description"]) for k, o in doc.get("options", {}).items()}
     for opt, on in (options or {}).items():
-        if opt not in r.options:
-            r.fail("options", opt, f"no such optional group; declared: {sorted(r.options) or 'none'}")
+        if opt not in opts:
+            fail("options", S.short(opt), f"no such optional group; declared: {sorted(opts) or 'none'}")
         if not isinstance(on, bool):
-            r.fail("options", opt, f"expected true or false, got {on!r}")
-        r.options[opt] = replace(r.options[opt], enabled=on)
-    out: dict[str, tuple] = {}
-    for kind in _SCHEMA:
-        items = raw.get(kind, [])
-        if not isinstance(items, list):
-            r.fail(kind, "-", "expected an array of tables ([[...]])")
-        if kind == "segments":
-            r.segments = {it.get("name") for it in items if isinstance(it, dict)}
-        els = (r.element(kind, i, it) for i, it in enumerate(items))
-        out[kind] = tuple(el for el in els if getattr(el, "option", "") == ""
-                          or r.options[el.option].enabled)
-    meta = raw["meta"]
-    if not isinstance(meta, dict):
-        r.fail("meta", "-", "expected a table")
-    table2 = raw.get("table2", {})
-    if not isinstance(table2, dict):
-        r.fail("table2", "-", "expected a table of segment = justification")
-    solver = {}
-    if "solver" in raw:
-        st = r.table("solver", "-", raw["solver"], (), _SOLVER)
-        solver = {k: r.read("solver", "solver", k, f"value:{b}", st[k]) for k, b in _SOLVER.items() if k in st}
-    for kind in _ELEMENT_LAWS:
-        for el in out[kind]:
-            table = _LAW_TABLE_OF.get((kind, el.law))
-            if table and table not in laws:
-                r.fail(f"{kind} {el.name}", "law", f"law {el.law!r} needs the table [laws.{table}]")
-            if el.law == "hill" and not activation:
-                r.fail(f"{kind} {el.name}", "law", "a Hill muscle needs the table [activation]")
-    ps = ParameterSet(path=name, meta=meta, laws=laws, table2=table2, options=r.options,
-                      solver=solver, activation=activation, **out)
-    _validate_links(r, ps)
+            fail("options", opt, f"expected true or false, got {S.short(on)}")
+        opts[opt] = replace(opts[opt], enabled=on)
+    out = {kind: tuple(el for el in doc.get(kind, ()) if getattr(el, "option", "") == ""
+                       or opts[el.option].enabled) for kind in _ELEMENT_KINDS}
+    activation = doc.get("activation", {})
+    _check_laws(fail, out, doc["laws"], activation)
+    ps = ParameterSet(path=name, meta=doc["meta"], laws=doc["laws"], table2=doc.get("table2", {}),
+                      options=opts, solver=doc.get("solver", {}), activation=activation, **out)
+    _validate_links(fail, ps)
+    _check_landmarks(fail, ps)
     return ps
 
 
 # ----------------------------------------------------------------------------------------------
-_SCALABLE = {("muscles", "area"), ("muscles", "damping"), ("ligaments", "area"),
-             ("springs", "stiffness"), ("dampers", "damping")}
+# Scaling: the one table of what may be scaled. ``--scale kind.field[@group]=factor`` (CLI),
+# the FMU's ``scale.*`` parameters and crashsim's ``[headneck] scale.*`` keys all go through it.
+#: Fields a user may scale -> the bound (BOUNDS) every scaled value must stay inside.
+SCALABLE: dict[tuple[str, str], str] = {
+    ("muscles", "area"): "area", ("muscles", "damping"): "damping",
+    ("ligaments", "area"): "area", ("springs", "stiffness"): "stiffness",
+    ("dampers", "damping"): "damping",
+}
+
+
+@dataclass(frozen=True)
+class ScaleFactor:
+    """A named scale factor (FMU parameter, crashsim ``[headneck]`` key): it multiplies the
+    (kind, field) of every target, restricted to one structure (springs, dampers) where given."""
+    name: str
+    description: str
+    targets: tuple[tuple[str, str, str | None], ...]
+
+
+#: The named scale factors, in the FMU's order (1 = the parameter file's values).
+SCALE_FACTORS: tuple[ScaleFactor, ...] = (
+    ScaleFactor("scale.muscle_area", "Factor on every muscle cross-sectional area (1 = parameter "
+                "file)", (("muscles", "area", None),)),
+    ScaleFactor("scale.ligament_area", "Factor on every ligament cross-sectional area (1 = "
+                "parameter file)", (("ligaments", "area", None),)),
+    ScaleFactor("scale.disk_stiffness", "Factor on the stiffness of every intervertebral-disk "
+                "spring (1 = parameter file)", (("springs", "stiffness", "disk"),)),
+    ScaleFactor("scale.damping", "Factor on every damping coefficient: dampers and muscle damping "
+                "(1 = parameter file)", (("dampers", "damping", None), ("muscles", "damping", None))),
+)
+
+
+def check_factor(what: str, factor: Any) -> float:
+    """A scale factor as a float: a finite number > 0 (0 would make stresses tension / 0)."""
+    if isinstance(factor, bool) or not isinstance(factor, (int, float)):
+        raise ParameterError(f"{what}: scale factor must be a number, got {S.short(factor)}")
+    try:
+        f = float(factor)
+    except OverflowError:
+        f = math.inf
+    if not (math.isfinite(f) and f > 0.0):
+        raise ParameterError(f"{what}: scale factor must be a finite number > 0, got {S.short(factor)}")
+    return f
 
 
 def scale(ps: ParameterSet, kind: str, fld: str, factor: float, group: str | None = None,
           structure: str | None = None) -> ParameterSet:
-    """Return a copy of ``ps`` with ``fld`` of every ``kind`` element multiplied by ``factor``.
+    """Return a copy of ``ps`` with ``fld`` of every ``kind`` element multiplied by ``factor``
+    (finite, > 0; every scaled value must stay inside the field's physical bounds).
 
     ``group`` restricts to elements of one group (ligaments, muscles); ``structure`` to one
     structure ("disk", "facet", "pure") for springs and dampers. Scaled values keep their source
     with `` x<factor> (user scaling)`` appended.
     """
-    if (kind, fld) not in _SCALABLE:
-        raise ParameterError(f"scale: {kind}.{fld} is not scalable; valid: "
-                             f"{sorted(f'{k}.{f}' for k, f in _SCALABLE)}")
-    if not (isinstance(factor, (int, float)) and math.isfinite(factor) and factor >= 0):
-        raise ParameterError(f"scale: {kind}.{fld}: factor must be a finite number >= 0, got {factor!r}")
-    bound = {"area": "area", "damping": "damping", "stiffness": "stiffness"}[fld]
+    if (kind, fld) not in SCALABLE:
+        raise ParameterError(f"scale: {S.short(kind)}.{S.short(fld)} is not scalable; valid: "
+                             f"{sorted(f'{k}.{f}' for k, f in SCALABLE)}")
+    factor = check_factor(f"scale: {kind}.{fld}", factor)
+    bound = SCALABLE[(kind, fld)]
     lo, hi = BOUNDS[bound]
     new = []
     hit = 0
@@ -561,13 +568,36 @@ def scale(ps: ParameterSet, kind: str, fld: str, factor: float, group: str | Non
             continue
         v: Value = getattr(el, fld)
         x = v.value * factor
-        if not (lo <= x <= hi or (fld == "damping" and x == 0) or factor == 0):
-            raise ParameterError(f"scale: {kind} {el.name}: {fld}: {x:g} outside [{lo:g}, {hi:g}]")
+        if not (math.isfinite(x) and (lo < x if bound in OPEN_BELOW else lo <= x) and x <= hi):
+            raise ParameterError(f"scale: {kind} {el.name}: {fld}: {v.value:g} x {factor:g} = {x:g} "
+                                 f"outside the physical bounds [{lo:g}, {hi:g}] ({bound})")
         new.append(replace(el, **{fld: Value(x, f"{v.source} x{factor:g} (user scaling)")}))
         hit += 1
     if hit == 0:
-        raise ParameterError(f"scale: no {kind} matched group={group!r} structure={structure!r}")
+        raise ParameterError(f"scale: no {kind} matched group={S.short(group)} "
+                             f"structure={S.short(structure)}")
     return replace(ps, **{kind: tuple(new)})
+
+
+def apply_scale_factors(ps: ParameterSet, factors: Mapping[str, Any]) -> ParameterSet:
+    """Apply named factors of :data:`SCALE_FACTORS` (``{"scale.muscle_area": 1.2, ...}``).
+    Every factor is checked (finite, > 0); 1 changes nothing; a target the set does not have
+    (e.g. no disk springs) is skipped. Errors name the factor."""
+    known = {f.name: f for f in SCALE_FACTORS}
+    for name, value in factors.items():
+        if name not in known:
+            raise ParameterError(f"{S.short(name)}: no such scale factor; valid: {sorted(known)}")
+        factor = check_factor(name, value)
+        if factor == 1.0:
+            continue
+        for kind, fld, structure in known[name].targets:
+            if not any(structure in (None, getattr(el, "structure", None)) for el in getattr(ps, kind)):
+                continue
+            try:
+                ps = scale(ps, kind, fld, factor, structure=structure)
+            except ParameterError as e:
+                raise ParameterError(f"{name}={factor!r}: {e}") from None
+    return ps
 
 
 def parse_options(texts: Iterable[str]) -> dict[str, bool]:
@@ -595,7 +625,7 @@ def parse_scale_option(ps: ParameterSet, text: str) -> ParameterSet:
         target, _, sel = lhs.partition("@")
         kind, fld = target.split(".")
         factor = float(rhs)
-    except ValueError:
+    except (ValueError, OverflowError):
         raise ParameterError(f"--scale {text!r}: expected kind.field[@group]=factor, "
                              "e.g. muscles.area=1.2") from None
     if kind in ("springs", "dampers"):

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 import re
 
+from headneck.params import SCALE_FACTORS
+
 # Inputs and parameters: name -> (unit, description). Units are declared in UnitDefinitions.
 INPUTS = (
     ("torso.ax", "m/s2", "Torso (T3) linear acceleration, x (anterior), global frame"),
@@ -35,16 +37,9 @@ STRINGS = {
                         "external (the inputs excitation.flexors / excitation.extensors do)"),
 }
 
-SCALES = (  # FMU name, description, [(kind, field, structure-or-None), ...] for headneck.params.scale
-    ("scale.muscle_area", "Factor on every muscle cross-sectional area (1 = parameter file)",
-     [("muscles", "area", None)]),
-    ("scale.ligament_area", "Factor on every ligament cross-sectional area (1 = parameter file)",
-     [("ligaments", "area", None)]),
-    ("scale.disk_stiffness", "Factor on the stiffness of every intervertebral-disk spring "
-     "(1 = parameter file)", [("springs", "stiffness", "disk")]),
-    ("scale.damping", "Factor on every damping coefficient: dampers and muscle damping "
-     "(1 = parameter file)", [("dampers", "damping", None), ("muscles", "damping", None)]),
-)
+#: The scale-factor parameters: the library's one table (headneck.params.SCALE_FACTORS), as
+#: (FMU name, description, [(kind, field, structure-or-None), ...]).
+SCALES = tuple((f.name, f.description, list(f.targets)) for f in SCALE_FACTORS)
 
 # ---- units -------------------------------------------------------------------------------------
 # SI base exponents in FMI order: kg, m, s, A, K, mol, cd, rad; plus a factor to SI.

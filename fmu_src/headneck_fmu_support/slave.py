@@ -258,20 +258,8 @@ class HeadNeckSlave(Fmi2Slave):
         key = (file_key, tuple(sorted(options.items())), scales)
         model = _MODEL_CACHE.get(key)
         if model is None:
-            ps = load_parameters(path, options)
-            for (name, _, targets), factor in zip(naming.SCALES, scales):
-                if factor == 1.0:
-                    continue
-                for kind, fld, structure in targets:
-                    if not any(True for _ in getattr(ps, kind, ())):
-                        continue
-                    kw = {"structure": structure} if structure else {}
-                    try:
-                        ps = hparams.scale(ps, kind, fld, factor, **kw)
-                    except ParameterError as e:
-                        if "no " in str(e) and "matched" in str(e):
-                            continue  # this parameter set has no such element: nothing to scale
-                        raise ParameterError(f"{name}={_fmt(factor)}: {e}") from None
+            ps = hparams.apply_scale_factors(load_parameters(path, options),
+                                             dict(zip((n for n, _, _ in naming.SCALES), scales)))
             model = compile_model(ps)
             if len(_MODEL_CACHE) > 16:
                 _MODEL_CACHE.clear()
@@ -500,10 +488,10 @@ class HeadNeckSlave(Fmi2Slave):
                 self._report(runtime.ERROR, f"parameter {name} is fixed: it cannot be set after "
                                             f"initialization (t={_fmt(self._time)} s)")
                 return
-            ok = math.isfinite(v) and (v > 0.0 if key == "substep" else
-                                       v >= 0.0 if key.startswith("scale.") else True)
+            positive = key == "substep" or key.startswith("scale.")
+            ok = math.isfinite(v) and (v > 0.0 if positive else True)
             if not ok:
-                need = "positive" if key == "substep" else ">= 0" if key.startswith("scale.") else ""
+                need = "and > 0" if positive else ""
                 self._report(runtime.ERROR, f"parameter {name} = {v!r} must be finite {need}".rstrip()
                              + "; value rejected")
                 return
