@@ -202,8 +202,7 @@ def _run(args, workers) -> int:
         ps = parse_scale_option(ps, s)
     model = compile_model(ps)
     dt = args.dt if args.dt is not None else model.dt
-    record_dt = args.record_dt if args.record_dt is not None else \
-        max(1, int(round(DEFAULT_RECORD_DT / dt))) * dt
+    record_dt = args.record_dt if args.record_dt is not None else _default_record_dt(dt)
     out = Path(args.out) if args.out else Path("results") / scenario.name
 
     t0 = _time.perf_counter()
@@ -242,6 +241,12 @@ def _run(args, workers) -> int:
         raise SimulationError(f"{result.error} (results up to t = {result.time[-1]:.6g} s "
                               f"written to {out}/)")
     return 0
+
+
+def _default_record_dt(dt: float) -> float:
+    """The multiple of dt nearest DEFAULT_RECORD_DT (dt itself if dt is larger or tiny)."""
+    ratio = DEFAULT_RECORD_DT / dt
+    return max(1, int(round(ratio))) * dt if math.isfinite(ratio) else dt
 
 
 def _figure_jobs(result, model, scenario, out: Path) -> list:

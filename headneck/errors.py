@@ -15,3 +15,7 @@ class SimulationError(HeadneckError):
 
 class ScenarioError(HeadneckError):
     """An unknown scenario, parameter or data folder, or malformed scenario data."""
+
+
+class ResourceLimitError(HeadneckError):
+    """A run would exceed a stated bound of headneck.limits (steps, memory); nothing was run."""

@@ -54,6 +54,7 @@ drive the model's base segment T3 directly; the offset between the T1 and T3 poi
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -62,6 +63,7 @@ import numpy as np
 
 from headneck.errors import ScenarioError
 from headneck.filters import cfc_filter, differentiate
+from headneck.schema import read_text, short
 
 #: Standard gravity, m/s² (CGPM 1901; ISO 80000-3), used to convert g to m/s².
 G0: float = 9.80665
@@ -213,20 +215,36 @@ def _subject_id(subject: str | int) -> str:
     return sid
 
 
+#: Largest NBDL subject file read, bytes (the package's are about 60 kB each).
+MAX_CSV_BYTES: int = 64 * 1024 * 1024
+
+
 def _read_columns(path: Path) -> dict[str, np.ndarray]:
-    """Read every column of COLUMNS from a subject CSV as float64 arrays (or ScenarioError)."""
-    with path.open(newline="", encoding="utf-8") as fh:
-        rows = list(csv.reader(fh))
+    """Read every column of COLUMNS from a subject CSV as float64 arrays (or ScenarioError
+    naming the file and, where it can, the line and column)."""
+    text = read_text(path, ScenarioError, "NBDL subject file", MAX_CSV_BYTES)
+    rows = _csv_rows(path, text)
     if not rows:
         raise ScenarioError(f"{path}: empty file, expected header {','.join(COLUMNS)}")
     header = [h.strip() for h in rows[0]]
     for name in COLUMNS:
         if name not in header:
-            raise ScenarioError(f"{path}: missing column {name!r} (header: {','.join(header)})")
+            raise ScenarioError(f"{path}: line 1: missing column {name!r} "
+                                f"(header: {short(','.join(header))})")
     data = [r for r in rows[1:] if any(c.strip() for c in r)]
     if len(data) < 3:
         raise ScenarioError(f"{path}: column 'time_s' has {len(data)} samples, need at least 3")
     return {name: _parse_column(path, name, header.index(name), data) for name in COLUMNS}
+
+
+def _csv_rows(path: Path, text: str) -> list[list[str]]:
+    """The rows of a CSV text; a malformed row (a field over the csv module's limit, a NUL) is
+    a ScenarioError naming the line."""
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        return list(reader)
+    except csv.Error as exc:
+        raise ScenarioError(f"{path}: line {reader.line_num}: malformed CSV ({exc})") from None
 
 
 def _parse_column(path: Path, name: str, index: int, rows: list[list[str]]) -> np.ndarray:
@@ -237,8 +255,8 @@ def _parse_column(path: Path, name: str, index: int, rows: list[list[str]]) -> n
         try:
             value = float(row[index])
         except (IndexError, ValueError):
-            cell = row[index] if index < len(row) else "<missing>"
-            raise ScenarioError(f"{path}: column {name!r}, line {line}: non-numeric value {cell!r}") from None
+            cell = short(row[index]) if index < len(row) else "<missing>"
+            raise ScenarioError(f"{path}: column {name!r}, line {line}: non-numeric value {cell}") from None
         if not math.isfinite(value):
             raise ScenarioError(f"{path}: column {name!r}, line {line}: non-finite value {value!r}")
         out[k] = value

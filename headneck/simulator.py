@@ -15,6 +15,7 @@ import numpy as np
 from .errors import SimulationError
 from .dynamics import N_INPUTS, Options
 from .integrators import METHODS, make_scratch, rk_steps
+from .limits import check_run
 from .model import DEFAULT_DT, Model  # noqa: F401  (re-exported)
 from .outputs import describe, evaluate, evaluate_series, layout, output_spec
 from .report import Result
@@ -243,13 +244,18 @@ def simulate(model: Model, inputs: Callable[[np.ndarray], np.ndarray], duration:
              method: str = "RK4", detail: bool = False, rigid_base: str | None = None,
              activation: str = "reflex") -> Result:
     """Integrate from the initial posture for ``duration`` s with inputs(t) sampled at every
-    stage time; record outputs every ``record_dt`` (a multiple of dt)."""
+    stage time; record outputs every ``record_dt`` (a multiple of dt). A run larger than the
+    bounds of :mod:`headneck.limits` (steps, memory) is refused before anything is built."""
+    step = model.dt if dt is None else dt
+    if isinstance(step, (int, float)) and math.isfinite(step) and step > 0:  # else Simulator says
+        nsteps = check_run(duration, step, record_dt, model.n_state,
+                           len(output_spec(model, detail)[0]), N_INPUTS,
+                           len(METHODS[method].c) if method in METHODS else 4)
     sim = Simulator(model, dt, gravity, impact_point, base, method, detail, rigid_base, activation)
     dt = sim.dt
     every = max(1, int(round(record_dt / dt)))
     if abs(every * dt - record_dt) > 1e-9 * record_dt:
         raise SimulationError(f"record_dt {record_dt} s is not a multiple of dt {dt} s")
-    nsteps = int(round(duration / dt))
     nrec = nsteps // every
     c = sim.tableau.c
     tg = (np.arange(nsteps)[:, None] + c[None, :]) * dt
