@@ -32,11 +32,13 @@ test: $(STAMP) fmu
 	find headneck -name '*.nb[ic]' -delete
 	$(PY) -m pytest -q
 
-# The long tier of the property-based FMU tests (tests/test_fmu_fuzz.py, marker `fuzz`): random
-# FMI call sequences and arguments against HeadNeck, Sled and Seat; prints the counts at the end.
-# FMU_FUZZ_EXAMPLES sets the examples per property (default 300: about 40,000 fuzzed values).
+# The long tier of the property-based tests (marker `fuzz`): random FMI call sequences and
+# arguments against HeadNeck, Sled and Seat (tests/test_fmu_fuzz.py), and mutated parameter
+# files and random command lines against the library (tests/test_robust_fuzz.py); prints the
+# counts at the end. FMU_FUZZ_EXAMPLES sets the examples per FMU property (default 300: about
+# 40,000 fuzzed values), LIB_FUZZ_EXAMPLES per library property (default 400: about 6,000).
 fuzz: $(STAMP) fmu
-	$(PY) -m pytest -q -m fuzz -p no:cacheprovider tests/test_fmu_fuzz.py
+	$(PY) -m pytest -q -m fuzz -p no:cacheprovider tests/test_fmu_fuzz.py tests/test_robust_fuzz.py
 
 # The quick tier keeps numba's cache unless a source of headneck is newer than the oldest cache
 # file (a recompilation alone takes longer than the tier under load).

@@ -126,7 +126,8 @@ class HalfSineForce:
         """u(t), (n, 5) SI, global frame."""
         tt, scalar = _times(t)
         on = (tt >= 0.0) & (tt < self.tau)
-        f = np.where(on, self.peak * np.sin(np.pi * tt / self.tau), 0.0)  # R&G 1979 eq. (14)
+        f = np.zeros_like(tt)
+        f[on] = self.peak * np.sin(np.pi * tt[on] / self.tau)  # R&G 1979 eq. (14)
         return _shape_out(_force_columns(f, self.direction_deg), scalar)
 
 
@@ -142,7 +143,8 @@ class RampForce:
         """u(t), (n, 5) SI, global frame."""
         tt, scalar = _times(t)
         on = (tt >= 0.0) & (tt <= self.rise)
-        f = np.where(on, self.peak * tt / self.rise, 0.0)  # R&G 1979: linear rise, sudden drop
+        f = np.zeros_like(tt)
+        f[on] = self.peak * tt[on] / self.rise  # R&G 1979: linear rise, sudden drop
         return _shape_out(_force_columns(f, self.direction_deg), scalar)
 
 

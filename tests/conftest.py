@@ -16,6 +16,7 @@ than about two seconds; ``make test-fast`` runs ``-m "not slow and not fmu"``.
 """
 import atexit
 import copy
+from collections import Counter
 import functools
 import os
 import shutil
@@ -85,14 +86,26 @@ def raw(_raw):
     return copy.deepcopy(_raw)
 
 
+#: What the property-based library tests fuzzed (tests/test_robust_fuzz.py): kind -> count.
+LIBRARY_FUZZ: Counter = Counter()
+
+
+@pytest.fixture(scope="session")
+def fuzz_counts() -> Counter:
+    """The counter of fuzzed values of the library tests, printed at the end of the run."""
+    return LIBRARY_FUZZ
+
+
 def pytest_terminal_summary(terminalreporter):
-    """Counts of fuzzed calls and input values (tests/fmu_driver.COUNTS), if any test fuzzed."""
+    """Counts of fuzzed calls and input values (tests/fmu_driver.COUNTS and the library's
+    LIBRARY_FUZZ), if any test fuzzed."""
     counts = sys.modules.get("fmu_driver")
     counts = getattr(counts, "COUNTS", None)
-    if counts:
-        terminalreporter.write_sep("-", "FMU fuzzing")
-        for k in sorted(counts):
-            terminalreporter.write_line(f"{k}: {counts[k]:,}")
+    for title, c in (("FMU fuzzing", counts), ("library fuzzing", LIBRARY_FUZZ)):
+        if c:
+            terminalreporter.write_sep("-", title)
+            for k in sorted(c):
+                terminalreporter.write_line(f"{k}: {c[k]:,}")
 
 
 # ---- HeadNeck.fmu ---------------------------------------------------------------------------
