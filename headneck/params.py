@@ -446,12 +446,13 @@ def resolve(name_or_path: str | Path | None) -> Path:
     if text in sets:
         return sets[text]
     if "\x00" in text:
-        raise ParameterError(f"{S.short(text)}: a file name cannot contain a NUL character")
+        raise ParameterError(f"{S.clip(text)}: a file name cannot contain a NUL character")
     path = Path(text)
     try:
         exists = path.exists()
     except (OSError, ValueError) as e:
-        raise ParameterError(f"{S.short(text)}: cannot read parameter file ({e})") from None
+        raise ParameterError(f"{S.clip(text)}: cannot read parameter file "
+                             f"({getattr(e, 'strerror', None) or e})") from None
     if not path.suffix and not exists and "/" not in text:
         raise ParameterError(f"{text}: no built-in parameter set or file of that name; "
                              f"built-in sets: {sorted(sets)}")

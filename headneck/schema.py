@@ -63,6 +63,11 @@ def short(x: Any) -> str:
     return text if len(text) <= MAX_SHOWN else text[:MAX_SHOWN - 4] + " ..."
 
 
+def clip(text: str, n: int = 200) -> str:
+    """text cut to n characters (file names in messages), unquoted."""
+    return text if len(text) <= n else text[:n - 4] + " ..."
+
+
 def type_name(x: Any) -> str:
     """TOML-ish name of a value's type, for messages."""
     return {bool: "boolean", int: "integer", float: "float", str: "string", list: "array",
@@ -80,7 +85,7 @@ def read_bytes(path: str | Path, error: ErrorType, what: str = "file",
             data = fh.read(max_bytes + 1)
     except (OSError, ValueError) as exc:   # ValueError: a NUL in the name
         reason = getattr(exc, "strerror", None) or exc
-        raise error(f"{short(str(path))}: cannot read {what} ({reason})") from None
+        raise error(f"{clip(str(path))}: cannot read {what} ({reason})") from None
     if len(data) > max_bytes:
         raise error(f"{path}: {what} larger than the limit of {max_bytes:,} bytes")
     return data

@@ -135,6 +135,9 @@ def test_bad_parameter_values(fmu, fmu_tools):
         assert "substep" in f.messages[-1][2]
         assert _status_of(lambda: f.setReal([fmu_tools.vr_of("scale.muscle_area")], [math.nan])) == ERROR
         assert "scale.muscle_area" in f.messages[-1][2]
+        for zero in (0.0, -0.0, -1.0):   # stress = tension / area: a zero area is refused
+            assert _status_of(lambda: f.setReal([fmu_tools.vr_of("scale.muscle_area")], [zero])) == ERROR
+            assert "scale.muscle_area" in f.messages[-1][2] and "> 0" in f.messages[-1][2]
         f.exitInitializationMode()
         assert f.getReal([fmu_tools.vr_of("substep")]) == [1e-4]
         # fixed parameters cannot change once initialised
@@ -142,6 +145,23 @@ def test_bad_parameter_values(fmu, fmu_tools):
         assert "impact.x is fixed" in f.messages[-1][2]
         assert _status_of(lambda: f.setBoolean([fmu_tools.vr_of("gravity")], [True])) == ERROR
         f.doStep(0.0, H)
+    finally:
+        fmu_tools.close(f)
+
+
+def test_scale_outside_the_bounds_is_a_sticky_initialization_error(fmu, fmu_tools):
+    """scale.ligament_area = 1e-300 would give areas of 1e-304 m2: the library's one check
+    refuses it at initialization, naming the factor, and the error is sticky."""
+    f = fmu_tools.instance("tiny", initialize=False)
+    try:
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.setReal([fmu_tools.vr_of("scale.ligament_area")], [1e-300])
+        assert _status_of(f.exitInitializationMode) == ERROR
+        msg = f.messages.text()
+        assert "scale.ligament_area=1e-300" in msg and "outside the physical bounds" in msg
+        assert _status_of(lambda: f.doStep(0.0, H)) == ERROR
+        assert _status_of(lambda: f.getReal(fmu_tools.vrs("output"))) == ERROR
     finally:
         fmu_tools.close(f)
 
