@@ -96,9 +96,9 @@ def test_unreadable_paths(tmp_path):
     assert "\n" not in str(e.value) and len(str(e.value)) < 300
 
 
-def test_law_constants_that_a_law_divides_by_must_be_positive(raw):
+def test_law_constants_that_a_law_divides_by_must_be_positive():
     import copy
-    import tomllib
+    from headneck.schema import tomllib   # tomllib, or tomli on Python 3.10
     active = tomllib.loads((DEFAULT_FILE.parent / "active.toml").read_text())
     for law, key in (("hill", "gamma"), ("hill", "v_max"), ("hill", "a_f"), ("hill", "sigma_max")):
         doc = copy.deepcopy(active)
