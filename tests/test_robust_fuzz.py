@@ -78,6 +78,23 @@ TEXTS = {name: path.read_bytes() for name, path in SETS.items()}
 DOCS = {name: tomllib.loads(text.decode()) for name, text in TEXTS.items()}
 
 
+def _with_via_points(doc: dict, n: int = 6) -> dict:
+    """A copy of doc whose first n muscles run through a via point (on the segment of end a,
+    at the middle of the straight path): the via-point schema is fuzzed too."""
+    doc = copy.deepcopy(doc)
+    cg = {s["name"]: s["cg"]["value"] for s in doc["segments"]}
+    for m in doc["muscles"][:n]:
+        a, b = m["a"], m["b"]
+        ga = [cg[a["segment"]][k] + a["point"][k] for k in (0, 1)]
+        gb = [cg[b["segment"]][k] + b["point"][k] for k in (0, 1)]
+        mid = [(ga[k] + gb[k]) / 2 - cg[a["segment"]][k] for k in (0, 1)]
+        m["via"] = [{"segment": a["segment"], "point": mid, "source": "fuzz: mid-path"}]
+    return doc
+
+
+DOCS["reber1979+via"] = _with_via_points(DOCS["reber1979"])
+
+
 def _paths(x, prefix=()) -> list[tuple]:
     """Every node of a parsed document, as a path of keys and indices."""
     out = [prefix] if prefix else []
