@@ -156,6 +156,7 @@ def test_cli_refuses_scales_that_would_give_non_finite_stress(tmp_path, capsys, 
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_stress_is_finite_at_the_smallest_accepted_scale(params):
     """The smallest factor the bounds accept for muscle and ligament areas: stresses (tension /
     area) stay finite through a loaded run."""
