@@ -176,17 +176,16 @@ def test_stress_is_finite_at_the_smallest_accepted_scale(params):
 
 
 def test_one_scale_table_for_cli_fmu_and_crashsim(params):
-    """The FMU's scale parameters are the library's table; crashsim applies the same function."""
-    import sys
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fmu_src"))
-    try:
-        from headneck_fmu_support import naming
-    finally:
-        sys.path.pop(0)
+    """The FMU's scale parameters are the library's table; crashsim has no table of its own."""
+    import importlib.util   # loaded under a name of its own: the FMU tests import the package
+    path = Path(__file__).resolve().parents[1] / "fmu_src" / "headneck_fmu_support" / "naming.py"
+    spec = importlib.util.spec_from_file_location("naming_of_the_fmu_source", path)
+    naming = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(naming)
     assert [n for n, _, _ in naming.SCALES] == [f.name for f in SCALE_FACTORS]
     assert [list(t) for _, _, t in naming.SCALES] == [list(f.targets) for f in SCALE_FACTORS]
-    src = (Path(__file__).resolve().parents[1] / "crashsim" / "analysis.py").read_text()
-    assert "apply_scale_factors" in src and '"scale.muscle_area"' not in src
+    for src in (Path(__file__).resolve().parents[1] / "crashsim").glob("*.py"):
+        assert '"scale.muscle_area"' not in src.read_text(), f"{src}: a scale table of its own"
     a = apply_scale_factors(params, {"scale.damping": 2.0, "scale.disk_stiffness": 0.5})
     b = scale(scale(scale(params, "dampers", "damping", 2.0), "muscles", "damping", 2.0),
               "springs", "stiffness", 0.5, structure="disk")

@@ -10,7 +10,10 @@ from __future__ import annotations
 import math
 import re
 
-from headneck.params import SCALE_FACTORS
+try:  # the library bundled in the FMU, where the build puts one beside this module
+    from .headneck.params import SCALE_FACTORS
+except ImportError:  # the source tree and the build: the installed library
+    from headneck.params import SCALE_FACTORS
 
 # Inputs and parameters: name -> (unit, description). Units are declared in UnitDefinitions.
 INPUTS = (
