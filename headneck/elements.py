@@ -131,7 +131,8 @@ def path_length(y, n: int, A, e: int, cs) -> tuple[float, float]:
         dx, dz = qx - px, qz - pz
         lj = math.sqrt(dx * dx + dz * dz)
         L += lj
-        Ldot += ((wx - vx) * dx + (wz - vz) * dz) / lj
+        if lj > 0.0:            # a piece of zero length (coincident nodes) has no direction
+            Ldot += ((wx - vx) * dx + (wz - vz) * dz) / lj
         px, pz, vx, vz = qx, qz, wx, wz
     return L, Ldot
 
@@ -146,6 +147,8 @@ def path_forces(y, n: int, A, e: int, F: float, cs, Q) -> None:
         sb, pbx, pbz, _, _, obx, obz = path_node(y, n, A, e, j + 1, m, cs)
         dx, dz = pbx - pax, pbz - paz
         lj = math.sqrt(dx * dx + dz * dz)
+        if lj == 0.0:           # coincident nodes: the piece pulls in no direction
+            continue
         fx, fz = F * dx / lj, F * dz / lj                    # on node j (toward node j + 1)
         Q[3 * sa] += fx
         Q[3 * sa + 1] += fz

@@ -48,7 +48,8 @@ def element_paths(model: Model, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         P, V = np.vstack([pa[e], pv[i:j], pb[e]]), np.vstack([va[e], vv[i:j], vb[e]])
         dp, dv = np.diff(P, axis=0), np.diff(V, axis=0)
         lj = np.linalg.norm(dp, axis=1)
-        L[e], Ld[e] = lj.sum(), float(np.sum(np.einsum("ij,ij->i", dv, dp) / lj))
+        rate = np.divide(np.einsum("ij,ij->i", dv, dp), lj, out=np.zeros_like(lj), where=lj > 0)
+        L[e], Ld[e] = lj.sum(), float(np.sum(rate))     # a zero-length piece adds no rate
     return L, Ld
 
 

@@ -232,6 +232,8 @@ def path_cut_load(y, n: int, A, e: int, F: float, cs, above, Px: float, Pz: floa
             continue
         dx, dz = pbx - pax, pbz - paz
         lj = math.sqrt(dx * dx + dz * dz)
+        if lj == 0.0:           # coincident nodes: the piece pulls in no direction
+            continue
         fx, fz = F * dx / lj, F * dz / lj                    # on node j, toward node j + 1
         if above[sa] > 0.0:
             qx, qz = pax, paz

@@ -268,3 +268,13 @@ def test_diverging_run_with_a_user_file_writes_tables_and_error(tmp_path, capsys
     assert s["error"]["last_good"]["state"] and s["parameter_file"] == str(p)
     assert (out / "results.csv").read_text().count("\n") >= 2
     assert (out / "units.csv").read_text().startswith("name,unit\ntime,s\n")
+
+
+@pytest.mark.parametrize("name", ["reber1979", "active"])
+def test_built_in_sets_give_finite_outputs_with_a_free_t1(name):
+    """With T3 alone as the base (T1, T2 free), a via path whose nodes on T1 and T2 coincide at
+    rest (active.toml's trapezius) must not turn into NaN forces (piece of zero length)."""
+    sim = Simulator(compile_model(load_parameters(name)), detail=True)
+    assert np.all(np.isfinite(sim.outputs()))
+    sim.step(5e-3, [-50.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5])
+    assert np.all(np.isfinite(sim.outputs()))
