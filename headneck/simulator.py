@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import SimulationError
 from .dynamics import N_INPUTS, Options
-from .integrators import METHODS, make_scratch, rk_steps
+from .integrators import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, make_scratch, rk_adaptive, rk_steps
 from .model import DEFAULT_DT, Model  # noqa: F401  (re-exported)
 from .outputs import describe, evaluate, evaluate_series, layout, output_spec
 from .report import Result
@@ -97,12 +97,19 @@ class Simulator:
     inputs give. ``impact_point``: head-frame point (m) of the impact force. ``activation``:
     "reflex" (the set's built-in reflex drives the Hill muscles) or "external" (the inputs
     excitation.flexors / excitation.extensors do). ``dt`` None: the set's [solver] step.
+
+    ``method``: a name of ``headneck.integrators.METHODS``. A fixed-step method (RK4, the
+    default) takes steps of dt; an embedded pair (BS3, DOPRI5) controls its step to the
+    tolerances ``rtol`` (-) and ``atol`` (state units), starting each ``step`` with a trial step
+    dt (so the state vector alone determines what follows: state round trips stay exact) and
+    never taking more than ``hmax`` s (default: no limit).
     """
 
     def __init__(self, model: Model, dt: float | None = None, gravity: bool = False,
                  impact_point: Sequence[float] = (0.0, 0.0), base: str = "prescribed",
                  method: str = "RK4", detail: bool = False, rigid_base: str | None = None,
-                 activation: str = "reflex"):
+                 activation: str = "reflex", rtol: float = DEFAULT_RTOL,
+                 atol: float = DEFAULT_ATOL, hmax: float = math.inf):
         dt = model.dt if dt is None else dt
         if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
             raise SimulationError(f"substep dt must be a positive finite number of seconds, got {dt!r}")
@@ -129,6 +136,11 @@ class Simulator:
         self.options = Options(ix, iz, self.gravity, self.base_free,
                                model.segment_names.index(rb) + 1, activation == "external")
         self.tableau = METHODS[method]
+        if not (math.isfinite(rtol) and rtol > 0 and math.isfinite(atol) and atol > 0 and hmax > 0):
+            raise SimulationError(f"rtol and atol must be positive and finite, hmax positive; got "
+                                  f"rtol={rtol!r}, atol={atol!r}, hmax={hmax!r}")
+        self.rtol, self.atol, self.hmax = float(rtol), float(atol), float(hmax)
+        self.stats = {"accepted": 0, "rejected": 0}   # steps of an embedded pair
         self.detail = detail
         self._scratch = make_scratch(model.arrays, len(self.tableau.b))
         self._layout = layout(model)
@@ -138,6 +150,8 @@ class Simulator:
         self._out = np.zeros(len(self.output_names))
         self._ydot = np.zeros(model.n_state)
         self._norec = np.zeros((1, model.n_state))
+        self._ustage = np.zeros(N_INPUTS)
+        self._yerr = np.zeros(model.n_state)
         self.t = 0.0
         self.y = self.initial_state()
         self.u = np.zeros(N_INPUTS)
@@ -178,6 +192,12 @@ class Simulator:
         if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
             raise SimulationError(f"t = {self.t:.6g} s: step size must be positive and finite, got {h!r}")
         u = self._check_u(u)
+        if self.tableau.adaptive:
+            y = self.y.copy()
+            self._adaptive(y, np.array([h]), np.zeros((1, self.model.n_state)), 0.0, 1.0,
+                           u[None, :])
+            self.y, self.u, self.t = y, u, self.t + h
+            return
         n = h / self.dt - 1e-9
         if not math.isfinite(n):
             raise SimulationError(f"t = {self.t:.6g} s: step {h!r} s is {h / self.dt:.3g} substeps "
@@ -221,6 +241,26 @@ class Simulator:
         self.y = y
         return done
 
+    def _adaptive(self, y: np.ndarray, t_rec: np.ndarray, Y: np.ndarray, Ut0: float, Udt: float,
+                  U: np.ndarray) -> None:
+        """Error-controlled steps from self.t through self.t + t_rec (y in place, records into Y;
+        inputs U sampled at self.t + Ut0 + k Udt, interpolated; one row: held)."""
+        T = self.tableau
+        h_next, acc, rej, done, bad = rk_adaptive(
+            y, 0.0, t_rec, Y, self.dt, Ut0, Udt, np.ascontiguousarray(U), self.options,
+            self.model.arrays, T.A, T.b, T.c, T.e, T.fsal, T.order_embedded, self.rtol, self.atol,
+            self.hmax, self._scratch, self._ustage, self._yerr, 100_000_000)
+        self.stats["accepted"] += acc
+        self.stats["rejected"] += rej
+        if bad != -1:
+            t_fail = self.t + (t_rec[done] if done < len(t_rec) else t_rec[-1])
+            why = ("more than 1e8 steps" if bad == -2 else f"state of segment "
+                   f"{self.model.segment_names[bad]} went non-finite or ran away")
+            err = SimulationError(f"t = {t_fail:.6g} s: {T.name}: {why}; try tighter tolerances")
+            err.steps_done = done          # records completed
+            err.time = t_fail
+            raise err
+
     # --- outputs ----------------------------------------------------------------------------
     def outputs(self, y: np.ndarray | None = None, u: np.ndarray | None = None) -> np.ndarray:
         """Outputs at the current (or given) state and inputs, in ``output_names`` order."""
@@ -241,16 +281,22 @@ def simulate(model: Model, inputs: Callable[[np.ndarray], np.ndarray], duration:
              dt: float | None = None, record_dt: float = 1.0e-3, gravity: bool = False,
              impact_point: Sequence[float] = (0.0, 0.0), base: str = "prescribed",
              method: str = "RK4", detail: bool = False, rigid_base: str | None = None,
-             activation: str = "reflex") -> Result:
+             activation: str = "reflex", rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+             hmax: float = math.inf) -> Result:
     """Integrate from the initial posture for ``duration`` s with inputs(t) sampled at every
-    stage time; record outputs every ``record_dt`` (a multiple of dt)."""
-    sim = Simulator(model, dt, gravity, impact_point, base, method, detail, rigid_base, activation)
+    stage time; record outputs every ``record_dt`` (a multiple of dt). With an embedded pair
+    (``method`` BS3, DOPRI5: error control to rtol, atol) the inputs are sampled every dt and
+    interpolated linearly between samples; the result's ``stats`` count its steps."""
+    sim = Simulator(model, dt, gravity, impact_point, base, method, detail, rigid_base, activation,
+                    rtol, atol, hmax)
     dt = sim.dt
     every = max(1, int(round(record_dt / dt)))
     if abs(every * dt - record_dt) > 1e-9 * record_dt:
         raise SimulationError(f"record_dt {record_dt} s is not a multiple of dt {dt} s")
     nsteps = int(round(duration / dt))
     nrec = nsteps // every
+    if sim.tableau.adaptive:
+        return _simulate_adaptive(sim, inputs, nsteps, every)
     c = sim.tableau.c
     tg = (np.arange(nsteps)[:, None] + c[None, :]) * dt
     U = np.ascontiguousarray(pad_inputs(np.asarray(inputs(tg.ravel()), dtype=float))
@@ -266,6 +312,31 @@ def simulate(model: Model, inputs: Callable[[np.ndarray], np.ndarray], duration:
                               error=str(err), error_time=err.time)
         raise
     return _result(sim, inputs, Y, every * dt)
+
+
+def _simulate_adaptive(sim: Simulator, inputs: Callable[[np.ndarray], np.ndarray], nsteps: int,
+                       every: int) -> Result:
+    """simulate() with an embedded pair: inputs at the dt grid, records every `every` dt."""
+    dt, model = sim.dt, sim.model
+    tg = np.arange(nsteps + 1) * dt
+    U = np.ascontiguousarray(pad_inputs(np.asarray(inputs(tg), dtype=float)).reshape(nsteps + 1, N_INPUTS))
+    if not np.all(np.isfinite(U)):
+        i = np.argwhere(~np.isfinite(U))[0]
+        raise SimulationError(f"t = {tg[i[0]]:.6g} s: input {INPUT_NAMES[i[1]]} is not finite")
+    t_rec = np.arange(1, nsteps // every + 1) * (every * dt)
+    Y = np.zeros((len(t_rec) + 1, model.n_state))
+    Y[0] = sim.y
+    y = sim.y.copy()
+    try:
+        sim._adaptive(y, t_rec, Y[1:], 0.0, dt, U)
+    except SimulationError as err:
+        err.partial = replace(_result(sim, inputs, Y[:1 + err.steps_done], every * dt),
+                              error=str(err), error_time=err.time)
+        raise
+    sim.y = y
+    res = _result(sim, inputs, Y, every * dt)
+    res.stats.update(method=sim.tableau.name, rtol=sim.rtol, atol=sim.atol, **sim.stats)
+    return res
 
 
 def _result(sim: Simulator, inputs: Callable[[np.ndarray], np.ndarray], Y: np.ndarray,
