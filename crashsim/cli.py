@@ -4,7 +4,7 @@
     crashsim run SCENARIO [--out DIR] [--set section.key=value ...] [--master M] [--loop L]
                           [--no-plots] [--quiet]
     crashsim export-ssp SCENARIO FILE
-    crashsim sweep SWEEP [--out DIR] [--workers N] [--dask ADDRESS]
+    crashsim sweep SWEEP [--out DIR] [--workers N] [--dask ADDRESS] [--fresh] [--max-cases N]
 
 SCENARIO is a built-in name (``crashsim list``), a scenario .toml file or an .ssp file written by
 ``crashsim export-ssp``. Errors print one line ``crashsim: error: ...`` and exit with code 2; an
@@ -64,6 +64,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="output folder (default results/sweep-<name>)")
     s.add_argument("--workers", type=int, help="local worker processes (default: the file's, or all cores)")
     s.add_argument("--dask", metavar="ADDRESS", help="run on a Dask distributed scheduler at ADDRESS")
+    s.add_argument("--fresh", action="store_true",
+                   help="run every case again (default: keep the cases an interrupted run of the "
+                        "same sweep finished in --out)")
+    s.add_argument("--max-cases", type=int, metavar="N",
+                   help="run at most N new cases (resume later with the same command)")
     return ap
 
 
@@ -205,8 +210,10 @@ def cmd_sweep(args) -> int:
     out = Path(args.out) if args.out else Path("results") / f"sweep-{Path(sw['path']).stem}"
     if args.workers is not None and args.workers < 1:
         raise UsageError(f"--workers {args.workers}: must be >= 1")
+    if args.max_cases is not None and args.max_cases < 0:
+        raise UsageError(f"--max-cases {args.max_cases}: must be >= 0")
     res = run_sweep(sw, out, workers=args.workers, dask_address=args.dask,
-                    progress=sys.stderr.isatty())
+                    progress=sys.stderr.isatty(), resume=not args.fresh, max_cases=args.max_cases)
     return 1 if res["failed"] else 0
 
 

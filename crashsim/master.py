@@ -111,7 +111,7 @@ class _Instance:
         self.name = comp.name
         self.comp = comp
         self.messages: collections.deque = collections.deque(maxlen=8)
-        if not os.path.isfile(comp.fmu):
+        if not (os.path.isfile(comp.fmu) or os.path.isdir(comp.fmu)):
             raise MasterError(f"{comp.name}: FMU file {comp.fmu} not found (run `make fmu`)",
                               comp.name, "load")
         try:
@@ -120,7 +120,9 @@ class _Instance:
             raise MasterError(f"{comp.name}: cannot read {comp.fmu}: {e}", comp.name, "load") from None
         if self.md.coSimulation is None:
             raise MasterError(f"{comp.name}: {comp.fmu} is not a co-simulation FMU", comp.name, "load")
-        self.unzipdir = extract(comp.fmu, unzipdir=os.path.join(workdir, comp.name))
+        # an extracted FMU (a folder, e.g. crashsim.sweep's per-process copy) is used in place
+        self.unzipdir = comp.fmu if os.path.isdir(comp.fmu) else \
+            extract(comp.fmu, unzipdir=os.path.join(workdir, comp.name))
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
@@ -149,6 +151,57 @@ class _Instance:
             if deps:
                 self.feedthrough[name] = deps
         self.y = np.zeros(len(self.out_names))
+        # direct calls into the FMU's binary for the per-step exchange (see _raw); not with a
+        # call logger, which must see every call through fmpy
+        self._raw_ok = call_logger is None
+        self._raw = None
+        self._in_key = None
+
+    # ---- the per-step calls without fmpy's wrappers
+    def _raw_calls(self):
+        """(component, fmi2GetReal, fmi2SetReal, fmi2DoStep, output vr array, output buffer and
+        its numpy view) of the instantiated FMU: fmpy builds ctypes arrays and checks statuses in
+        Python on every call (about 0.1 ms a call here); these are the same C functions, with
+        the value-reference arrays built once. Statuses are checked as fmpy checks them."""
+        if self._raw is None:
+            import ctypes
+            from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+            dll = self.fmu.dll
+            n = len(self.out_real_vrs)
+            vr = (fmi2ValueReference * n)(*self.out_real_vrs)
+            buf = (fmi2Real * n)()
+            view = np.ctypeslib.as_array(buf) if n else np.zeros(0)
+            pos = self.out_real_pos
+            contiguous = pos == list(range(len(pos)))
+            self._raw = (self.fmu.component, dll.fmi2GetReal, dll.fmi2SetReal, dll.fmi2DoStep, vr,
+                         buf, view, n, contiguous, ctypes)
+        return self._raw
+
+    def _status(self, function: str, t: float | None, st: int) -> None:
+        if st > 1:  # fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending: as fmpy raises them
+            raise MasterError(self._msg(function, t, _STATUS[st] if 0 <= st < 6 else str(st)),
+                              self.name, function, t)
+
+    def do_step(self, t: float, h: float) -> None:
+        """fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = true)."""
+        if not self._raw_ok:
+            self.call("fmi2DoStep", t, self.fmu.doStep, t, h)
+            return
+        comp, _, _, do_step, *_ = self._raw_calls()
+        self._status("fmi2DoStep", t, do_step(comp, t, h, 1))
+
+    def set_reals(self, t: float | None, vrs: list, vals: list) -> None:
+        """fmi2SetReal of the values vals (floats) of vrs."""
+        if not self._raw_ok:
+            self.call("fmi2SetReal", t, self.fmu.setReal, vrs, vals)
+            return
+        comp, _, set_real, *_, ctypes = self._raw_calls()
+        if self._in_key != vrs:
+            from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+            self._in_key = list(vrs)
+            self._in_vr = (fmi2ValueReference * len(vrs))(*vrs)
+            self._in_type = fmi2Real * len(vrs)
+        self._status("fmi2SetReal", t, set_real(comp, self._in_vr, len(vrs), self._in_type(*vals)))
 
     # ---- calls with one-line errors
     def call(self, function: str, t: float | None, fn: Callable, *args):
@@ -197,7 +250,14 @@ class _Instance:
                               self.name, function)
 
     def read_outputs(self, t: float) -> None:
-        if self.out_real_vrs:
+        if self.out_real_vrs and self._raw_ok:
+            comp, get_real, _, _, vr, buf, view, n, contiguous, _ = self._raw_calls()
+            self._status("fmi2GetReal", t, get_real(comp, vr, n, buf))
+            if contiguous:
+                self.y[:n] = view
+            else:
+                self.y[self.out_real_pos] = view
+        elif self.out_real_vrs:
             vals = self.call("fmi2GetReal", t, self.fmu.getReal, self.out_real_vrs)
             self.y[self.out_real_pos] = vals
         for i, v in self.out_other:
@@ -367,7 +427,7 @@ class Master:
             vrs.append(s[0])
             vals.append(float(np.interp(t, s[1], s[2])))
         if vrs:
-            inst.call("fmi2SetReal", t, inst.fmu.setReal, vrs, vals)
+            inst.set_reals(t, vrs, vals)
             inst.last_inputs = vals
 
     def _refresh(self, t: float) -> None:
@@ -414,7 +474,7 @@ class Master:
                     for name in self.order:
                         inst = self.inst[name]
                         c0 = _time.perf_counter()
-                        inst.call("fmi2DoStep", t, inst.fmu.doStep, t, h)
+                        inst.do_step(t, h)
                         step_time[name] += _time.perf_counter() - c0
                     for name in self.order:
                         self.inst[name].read_outputs(t1)
@@ -487,7 +547,7 @@ class Master:
         inst = self.inst[name]
         self._set_inputs(inst, t, use_held=True)
         c0 = _time.perf_counter()
-        inst.call("fmi2DoStep", t, inst.fmu.doStep, t, h)
+        inst.do_step(t, h)
         step_time[name] += _time.perf_counter() - c0
         ft = self._ft_idx[name]
         if ft:  # keep the feedthrough values of t until the refresh

@@ -431,7 +431,7 @@ def validate_parameters(sc: Scenario, system: System) -> None:
     from fmpy import read_model_description
     section = {v: k for k, v in INSTANCE.items()}
     for comp in system.components:
-        if not os.path.isfile(comp.fmu):
+        if not os.path.exists(comp.fmu):   # a .fmu file or an extracted FMU folder
             raise ScenarioFileError(f"{sc.path}: FMU {comp.fmu} for {comp.name} not found "
                                     f"(build it with `make fmu`, or set [fmus])")
         md = read_model_description(comp.fmu, validate=False)

@@ -106,16 +106,45 @@ def load_sweep(name_or_path: str) -> dict:
             "workers": workers, "set": fixed, "keys": keys, "cases": cases}
 
 
-def run_case(scenario: str, overrides: dict, fmus: str | None = None) -> dict:
-    """One case in this process: criteria and peaks (never raises)."""
+_EXTRACTED: dict[str, str] = {}   # per process: FMU folder -> folder of extracted FMUs
+
+
+def _extracted(fmus: str | None) -> str:
+    """The FMUs of ``fmus`` (a folder of .fmu files; None: crashsim's default) extracted once per
+    process into a temporary folder, as ``<name>.fmu`` directories that the master instantiates
+    without extracting again (fmpy reads an extracted FMU from its folder). Fixed costs are paid
+    once per worker process, not once per case."""
+    import atexit
+    import shutil
+    import tempfile
+    from .scenario import fmu_dir
+    src = str(Path(fmus) if fmus else fmu_dir())
+    if src in _EXTRACTED and Path(_EXTRACTED[src]).is_dir():
+        return _EXTRACTED[src]
+    from fmpy import extract
+    d = tempfile.mkdtemp(prefix="crashsim_fmus_")
+    atexit.register(shutil.rmtree, d, True)
+    for f in Path(src).glob("*.fmu"):
+        if f.is_file():
+            extract(str(f), unzipdir=str(Path(d) / f.name))
+    _EXTRACTED[src] = d
+    return d
+
+
+def run_case(scenario: str, overrides: dict, fmus: str | None = None, reuse: bool = True) -> dict:
+    """One case in this process: criteria and peaks (never raises). ``reuse``: run the FMUs
+    extracted once per process (:func:`_extracted`) instead of extracting them for the case.
+    The row's ``cpu_s`` is the process CPU time of the case (s)."""
     t0 = _time.perf_counter()
+    c0 = _time.process_time()
     row: dict[str, Any] = {"pid": os.getpid(), "error": ""}
     try:
         import headneck  # noqa: F401 - the host's library for HeadNeck.fmu (see master)
         from . import analysis
         from .run import simulate
         sc = load_scenario(scenario, overrides)
-        r, _ = simulate(sc, progress=False, fmus=Path(fmus) if fmus else None)
+        where = Path(_extracted(fmus)) if reuse else (Path(fmus) if fmus else None)
+        r, _ = simulate(sc, progress=False, fmus=where)
         if r.error:
             row["error"] = r.error
         crit = analysis.criteria(r)
@@ -128,78 +157,158 @@ def run_case(scenario: str, overrides: dict, fmus: str | None = None) -> dict:
     except Exception as e:  # noqa: BLE001 - a failed case is a row, not a failed sweep
         row["error"] = " ".join(f"{type(e).__name__}: {e}".split())
     row["wall_s"] = _time.perf_counter() - t0
+    row["cpu_s"] = _time.process_time() - c0
     return row
 
 
-def _init_worker():  # imported once per worker process (numba cache, fmpy)
+def _init_worker(fmus: str | None = None):  # once per worker process: imports, FMUs extracted
     import fmpy  # noqa: F401
     import headneck  # noqa: F401
+    try:
+        _extracted(fmus)
+    except Exception:  # noqa: BLE001 - reported by the first case that needs them
+        pass
+
+
+STREAM = "cases.jsonl"   # one JSON line per finished case, appended as cases finish
+META = "sweep.meta.json"
+
+
+def _identity(sweep: dict) -> dict:
+    """What makes two sweeps the same (a resumed sweep must match the finished rows)."""
+    return {"scenario": sweep["scenario"], "set": sweep["set"], "keys": sweep["keys"],
+            "cases": len(sweep["cases"])}
+
+
+def _finished(out: Path, sweep: dict) -> dict[int, dict]:
+    """Rows already streamed to out/cases.jsonl by an earlier run of the same sweep (by case
+    index; a line cut by an interruption is ignored)."""
+    meta, stream = out / META, out / STREAM
+    if not (meta.is_file() and stream.is_file()):
+        return {}
+    try:
+        if json.loads(meta.read_text(encoding="utf-8")) != json.loads(json.dumps(_identity(sweep))):
+            return {}
+    except (OSError, ValueError):
+        return {}
+    done: dict[int, dict] = {}
+    cases = sweep["cases"]
+    for line in stream.read_text(encoding="utf-8").splitlines():
+        try:
+            r = json.loads(line)
+        except ValueError:
+            continue
+        i = r.get("case")
+        if isinstance(i, int) and 0 <= i < len(cases) and all(r.get(k) == v for k, v in cases[i].items()):
+            done[i] = r
+    return done
 
 
 def run_sweep(sweep: dict, out: Path, workers: int | None = None, dask_address: str | None = None,
-              fmus: str | None = None, progress: bool = True, echo=print) -> dict:
+              fmus: str | None = None, progress: bool = True, echo=print, resume: bool = True,
+              max_cases: int | None = None) -> dict:
+    """Run every case of ``sweep`` (local processes, or a Dask scheduler at ``dask_address``),
+    streaming each finished case as one line to out/cases.jsonl. ``resume``: the cases an earlier,
+    interrupted run of the same sweep finished (same scenario, fixed settings and grid) are kept
+    and not run again. ``max_cases``: stop after this many new cases (a partial run, resumable).
+    Then writes out/sweep.csv and out/sweep.json (all cases, in grid order) and returns the
+    summary (wall time, cases per minute, cores used = CPU time of the cases / wall time)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     cases = sweep["cases"]
     n_workers = int(workers or sweep["workers"])
+    done = _finished(out, sweep) if resume else {}
+    (out / META).write_text(json.dumps(_identity(sweep)) + "\n", encoding="utf-8")
+    # the stream anew with the rows kept (a line an interruption cut short is dropped)
+    from headneck.serialize import jsonable
+    (out / STREAM).write_text("".join(json.dumps(jsonable(done[i])) + "\n" for i in sorted(done)),
+                              encoding="utf-8")
+    todo = [i for i in range(len(cases)) if i not in done]
+    if max_cases is not None:
+        todo = todo[:max(0, int(max_cases))]
     t0 = _time.perf_counter()
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(cases), desc="sweep", unit="case", leave=False)
-    merged = [{**sweep["set"], **c} for c in cases]
+        bar = tqdm(total=len(cases), initial=len(done), desc="sweep", unit="case", smoothing=0.05)
+    merged = {i: {**sweep["set"], **cases[i]} for i in todo}
     rows: list[dict] = [None] * len(cases)  # type: ignore[list-item]
-    if dask_address:
-        from distributed import Client, as_completed
-        with Client(dask_address) as client:
-            futs = {client.submit(run_case, sweep["scenario"], m, fmus, pure=False): i
-                    for i, m in enumerate(merged)}
-            for f in as_completed(futs):
-                rows[futs[f]] = f.result()
-                if bar is not None:
-                    bar.update(1)
-        backend = f"dask {dask_address}"
-    else:
-        import multiprocessing as mp
-        from concurrent.futures import as_completed as cf_done
-        with ProcessPoolExecutor(max_workers=n_workers, mp_context=mp.get_context("spawn"),
-                                 initializer=_init_worker) as pool:
-            futs = {pool.submit(run_case, sweep["scenario"], m, fmus): i for i, m in enumerate(merged)}
-            for f in cf_done(futs):
-                rows[futs[f]] = f.result()
-                if bar is not None:
-                    bar.update(1)
-        backend = f"{n_workers} local processes"
-    if bar is not None:
-        bar.close()
+    for i, r in done.items():
+        rows[i] = {k: v for k, v in r.items() if k != "case" and k not in cases[i]}
+    new_rows: list[dict] = []
+    stream = open(out / STREAM, "a", encoding="utf-8")
+
+    def finished(i: int, row: dict) -> None:
+        rows[i] = row
+        new_rows.append(row)
+        stream.write(json.dumps(jsonable({"case": i, **cases[i], **row})) + "\n")
+        stream.flush()
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        if not todo:
+            backend = "nothing to run"
+        elif dask_address:
+            from distributed import Client, as_completed
+            with Client(dask_address) as client:
+                futs = {client.submit(run_case, sweep["scenario"], merged[i], fmus, pure=False): i
+                        for i in todo}
+                for f in as_completed(futs):
+                    finished(futs[f], f.result())
+            backend = f"dask {dask_address}"
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import as_completed as cf_done
+            with ProcessPoolExecutor(max_workers=n_workers, mp_context=mp.get_context("spawn"),
+                                     initializer=_init_worker, initargs=(fmus,)) as pool:
+                futs = {pool.submit(run_case, sweep["scenario"], merged[i], fmus): i for i in todo}
+                for f in cf_done(futs):
+                    finished(futs[f], f.result())
+            backend = f"{n_workers} local processes"
+    finally:
+        stream.close()
+        if bar is not None:
+            bar.close()
     wall = _time.perf_counter() - t0
     table = []
     for i, (case, row) in enumerate(zip(cases, rows)):
-        table.append({"case": i, **case, **row})
+        if row is not None:
+            table.append({"case": i, **case, **row})
     cols = ["case"] + sweep["keys"] + [c for c, *_ in CRITERIA_COLUMNS] + [c for c, *_ in PEAK_COLUMNS] \
-        + ["steps", "wall_s", "pid", "error"]
+        + ["steps", "wall_s", "cpu_s", "pid", "error"]
     p = out / "sweep.csv"
     with open(p, "w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         for r in table:
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    cpu = sum(r.get("cpu_s", 0.0) for r in new_rows)
     res = {"sweep": sweep["path"], "scenario": sweep["scenario"], "cases": len(cases),
-           "backend": backend, "wall_s": wall, "cases_per_minute": 60.0 * len(cases) / wall,
-           "processes": sorted({r.get("pid") for r in rows}), "failed": sum(bool(r["error"]) for r in rows),
-           "table": str(p)}
+           "finished": len(table), "run_now": len(new_rows), "resumed": len(done),
+           "backend": backend, "wall_s": wall,
+           "cases_per_minute": 60.0 * len(new_rows) / wall if wall > 0 else math.nan,
+           "cpu_s": cpu, "cores_used": cpu / wall if wall > 0 else math.nan,
+           "processes": sorted({r.get("pid") for r in new_rows}),
+           "failed": sum(bool(r["error"]) for r in table), "table": str(p),
+           "stream": str(out / STREAM)}
     from headneck.serialize import jsonable
     (out / "sweep.json").write_text(json.dumps(jsonable({**res, "rows": table}), indent=1) + "\n")
-    echo(f"sweep {Path(sweep['path']).name}: {len(cases)} cases of {sweep['scenario']} on {backend}: "
-         f"{wall:.1f} s ({res['cases_per_minute']:.1f} cases/min), {res['failed']} failed")
+    echo(f"sweep {Path(sweep['path']).name}: {len(new_rows)} cases of {sweep['scenario']} run on "
+         f"{backend} in {wall:.1f} s ({res['cases_per_minute']:.1f} cases/min, "
+         f"{res['cores_used']:.2f} cores used)" + (f", {len(done)} kept from an earlier run" if done else "")
+         + f"; {len(table)}/{len(cases)} finished, {res['failed']} failed")
     keys = sweep["keys"]
     head = "  " + "".join(f"{k[-18:]:>19}" for k in keys) + "".join(
         f"{c:>11}" for c in ("HIC15", "Nij", "Nkm", "NIC", "theta_min"))
     echo(head)
-    for r in table:
+    shown = table if len(table) <= 40 else table[:20]
+    for r in shown:
         vals = "".join(f"{r[k]!s:>19}" for k in keys)
         crit = "".join(f"{r.get(c, math.nan):>11.4g}" for c in ("HIC15", "Nij", "Nkm", "NIC"))
         th = r.get("head_rel.theta_min", math.nan) * 180 / math.pi
         echo(f"  {vals}{crit}{th:>10.2f}°" + (f"  error: {r['error']}" if r["error"] else ""))
+    if len(shown) < len(table):
+        echo(f"  ... {len(table) - len(shown)} more cases in the table")
     echo(f"  table: {p}")
     return res

@@ -152,6 +152,16 @@ class ShimReporting:
         return None
 
     def _get(self, call, vrs, kind, conv, default):
+        # a master asks for the same list every step: its getters are looked up and checked once
+        cache = self.__dict__.setdefault("_getters", {})
+        key = (kind, tuple(vrs))
+        getters = cache.get(key)
+        if getters is not None and self._fault is None:
+            try:
+                return [conv(g()) for g in getters]
+            except Exception as e:  # noqa: BLE001
+                self._unexpected(call, e)
+                return [default] * len(vrs)
         out = []
         try:
             undefined = False
@@ -163,6 +173,9 @@ class ShimReporting:
                 out.append(default if var is None else conv(var.getter()))
             if undefined:
                 self._report(ERROR, f"{call}: the outputs are undefined: {self._fault}")
+            elif self._fault is None and len(cache) < 64 and \
+                    all(isinstance(self.vars.get(vr), kind) for vr in vrs):
+                cache[key] = tuple(self.vars[vr].getter for vr in vrs)
         except Exception as e:  # noqa: BLE001
             self._unexpected(call, e)
             out += [default] * (len(vrs) - len(out))

@@ -25,6 +25,17 @@ INPUT_UNITS = ("m/s2", "m/s2", "rad/s2", "N", "N", "1", "1")
 ACTIVATION_MODES = ("reflex", "external")
 
 
+def _entry(dispatcher, args: tuple):
+    """The compiled entry point of a numba kernel for the types of ``args`` (compiled, or loaded
+    from numba's cache, on first use). Calling it skips numba's type dispatch, which costs more
+    than a short kernel call does (about 30 µs for rk_steps' 11 arguments of nested tuples of
+    arrays); the caller must pass arguments of exactly these types afterwards."""
+    from numba import typeof
+    from numba.core.typing.typeof import Purpose
+    sig = tuple(typeof(a, Purpose.argument) for a in args)
+    return dispatcher.compile(sig)
+
+
 def initial_state(model: Model, options: Options | None = None) -> np.ndarray:
     """The initial state at rest: the unloaded posture, activations at their base levels, no
     onset; with ``options.gravity``, the static equilibrium under gravity (:func:`settle`)."""
@@ -152,6 +163,8 @@ class Simulator:
         self._norec = np.zeros((1, model.n_state))
         self._ustage = np.zeros(N_INPUTS)
         self._yerr = np.zeros(model.n_state)
+        self._U = np.zeros((1024, len(self.tableau.b), N_INPUTS))  # held inputs of step()
+        self._rk = self._eval = None             # compiled entry points (see _entry)
         self.t = 0.0
         self.y = self.initial_state()
         self.u = np.zeros(N_INPUTS)
@@ -210,7 +223,8 @@ class Simulator:
         # calls but y, so the result is bit-identical to one call; a failure restores the state
         # of the step's start, as before.
         chunk = min(nsub, 1024)
-        U = np.ascontiguousarray(np.broadcast_to(u, (chunk, len(self.tableau.b), N_INPUTS)))
+        U = self._U[:chunk]
+        U[:] = u
         t0, y0, done = self.t, self.y, 0
         try:
             while done < nsub:
@@ -228,8 +242,11 @@ class Simulator:
 
     def _advance(self, hs: float, nsteps: int, U: np.ndarray, rec_every: int, Y: np.ndarray):
         y = self.y.copy()
-        done, bad = rk_steps(y, hs, nsteps, U, self.options, self.model.arrays, self.tableau.A,
-                             self.tableau.b, self._scratch, rec_every, Y)
+        args = (y, float(hs), int(nsteps), U, self.options, self.model.arrays, self.tableau.A,
+                self.tableau.b, self._scratch, int(rec_every), Y)
+        if self._rk is None:
+            self._rk = _entry(rk_steps, args)
+        done, bad = self._rk(*args)
         if bad >= 0:
             t_fail = self.t + done * hs
             err = SimulationError(f"t = {t_fail:.6g} s: state of segment "
@@ -264,8 +281,12 @@ class Simulator:
     # --- outputs ----------------------------------------------------------------------------
     def outputs(self, y: np.ndarray | None = None, u: np.ndarray | None = None) -> np.ndarray:
         """Outputs at the current (or given) state and inputs, in ``output_names`` order."""
-        evaluate(self.y if y is None else y, self.u if u is None else pad_inputs(u), self.options,
-                 self.model.arrays, self._layout, self._scratch, self._ydot, self._out, self.detail)
+        args = (np.ascontiguousarray(self.y if y is None else y, dtype=float),
+                self.u if u is None else np.ascontiguousarray(pad_inputs(u)), self.options,
+                self.model.arrays, self._layout, self._scratch, self._ydot, self._out, self.detail)
+        if self._eval is None:
+            self._eval = _entry(evaluate, args)
+        self._eval(*args)
         return self._out.copy()
 
 

@@ -58,3 +58,32 @@ def test_dask_sweep_matches_local(fmus, sweep_file, local_sweep, tmp_path):
         key = (float(r["seat.hr.backset"]), float(r["sled.peak_g"]))
         for k in ("HIC15", "Nkm", "NIC", "head_rel.theta_min"):
             assert float(r[k]) == pytest.approx(float(local[key][k]), rel=1e-9)
+
+
+def test_sweep_streams_cases_and_resumes(fmus, tmp_path):
+    """Cases are appended to cases.jsonl as they finish; a sweep stopped part-way (max_cases, or
+    an interruption that cut the last line) keeps what it finished, and running it again runs
+    only the rest; a changed sweep starts afresh."""
+    import json
+    from crashsim.sweep import STREAM, load_sweep, run_sweep
+    f = tmp_path / "grid.toml"
+    f.write_text("scenario = 'euroncap-whiplash-medium'\nworkers = 2\n[set]\nduration = 0.02\n"
+                 "step = 5e-4\n[grid]\nseat.hr.backset = [0.02, 0.06, 0.1]\n")
+    sw = load_sweep(str(f))
+    out = tmp_path / "out"
+    quiet = dict(fmus=str(fmus), progress=False, echo=lambda *a: None)
+    r1 = run_sweep(sw, out, max_cases=2, **quiet)
+    lines = (out / STREAM).read_text().splitlines()
+    assert r1["run_now"] == 2 and r1["finished"] == 2 and len(lines) == 2
+    first = {json.loads(x)["case"]: json.loads(x) for x in lines}
+    with open(out / STREAM, "a") as fh:          # an interruption mid-line
+        fh.write('{"case": 2, "seat.hr.backset": 0.1, "HIC')
+    r2 = run_sweep(sw, out, **quiet)
+    assert r2["resumed"] == 2 and r2["run_now"] == 1 and r2["finished"] == 3 and r2["failed"] == 0
+    rows = [json.loads(x) for x in (out / STREAM).read_text().splitlines()[:2]]
+    assert {r["case"]: r for r in rows} == first       # kept, not run again
+    r3 = run_sweep(sw, out, **quiet)
+    assert r3["run_now"] == 0 and r3["finished"] == 3
+    sw2 = dict(sw, set={**sw["set"], "duration": 0.01})
+    r4 = run_sweep(sw2, out, max_cases=1, **quiet)
+    assert r4["resumed"] == 0 and r4["finished"] == 1

@@ -413,14 +413,15 @@ class HeadNeckSlave(Fmi2Slave):
                                         f"the {MAX_SUBSTEPS} allowed in one step; use smaller "
                                         f"communication steps")
             return False
-        saved = sim.get_state()
+        # Simulator.step replaces (never mutates) t, u and y, so holding them is the saved state
+        saved = (sim.t, sim.u, sim.y)
         if self._fast is not None:
             self._u = self._fast_in.tolist()
         try:
             sim.step(h, np.array(self._u))
             y = sim.outputs()
         except _LIB[6] as e:  # SimulationError
-            sim.set_state(saved)
+            sim.t, sim.u, sim.y = saved
             self._evaluate()
             self._report(runtime.DISCARD, f"fmi2DoStep from t={_fmt(t)} s over {h!r} s discarded: "
                                           f"{e}; state restored to t={_fmt(t)} s")
@@ -430,7 +431,7 @@ class HeadNeckSlave(Fmi2Slave):
         self._set_outputs(y)
         if not math.isfinite(y.sum()):  # a NaN or inf output (or a sum beyond 1e308)
             bad = [n for n, v in zip(self.output_names, self._out) if not math.isfinite(v)]
-            sim.set_state(saved)
+            sim.t, sim.u, sim.y = saved
             self._evaluate()
             self._report(runtime.DISCARD, f"fmi2DoStep from t={_fmt(t)} s over {h!r} s discarded: "
                                           f"the state diverged (non-finite {', '.join(bad[:4])}); "
