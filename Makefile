@@ -43,7 +43,8 @@ fuzz: $(STAMP) fmu
 test-fast: $(STAMP)
 	$(PY) -c "import pathlib; h = pathlib.Path('headneck'); c = list(h.rglob('*.nb[ic]')); \
 	src = max(f.stat().st_mtime for f in h.rglob('*.py')); \
-	[f.unlink() for f in c if min(g.stat().st_mtime for g in c) < src]"
+	old = min((g.stat().st_mtime for g in c), default=src); \
+	[f.unlink(missing_ok=True) for f in c if old < src]"
 	$(PY) -m pytest -q -m "not slow and not fmu and not fuzz"
 
 bench: $(STAMP) fmu

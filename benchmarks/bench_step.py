@@ -15,13 +15,20 @@ Per parameter set, scenario nbdl-15g-1635 (299 ms, gravity on) and ewing-thomas-
 - ``rhs_us``: one ``headneck.dynamics.rhs`` evaluation on a mid-run state, inside a compiled loop.
 - ``wall_per_sim_s``: ``headneck.simulate`` at the set's default step and method (1 ms records,
   main outputs), best of the process's runs, seconds of wall time per simulated second.
-- ``err``: against the adaptive reference (scipy DOP853, rtol 1e-10, atol 1e-12, computed once
+- ``err``: against the adaptive reference (scipy DOP853, rtol 1e-9, atol 1e-11, computed once
   in the working tree): largest error of head rotation (rad) and of the head CG acceleration
   relative to its peak, over the run at the 1 ms records.
 
 Printed: each measurement, and the ratios base/working tree of wall_per_sim_s and rhs_us (> 1:
 the working tree is faster). JSON to stdout and to ``--json`` (default
 benchmarks/results/step.json).
+
+``--methods``: instead, the methods of the tableau table at equal error, in this process (the
+working tree): on nbdl-15g-1635 with the ``active`` set (its first 0.2 s, before the reber-like
+chaotic phase of other sets), RK4 at the set's step and the embedded pairs BS3 and DOPRI5 at
+several tolerances, alternated ``--repeat`` times: wall time, right-hand-side evaluations,
+accepted and rejected steps, and the error against the adaptive reference; the ratio of each
+method's wall time to RK4's (< 1: faster).
 """
 from __future__ import annotations
 
@@ -102,7 +109,8 @@ def reference(set_name: str, scen: str, kw: dict, path: Path) -> None:
     sim = Simulator(model, impact_point=sc.impact_point, gravity=sc.gravity, rigid_base=sc.rigid_base)
     n = int(round(duration / 1e-3))
     t = np.arange(n + 1) * 1e-3
-    Y = solve_reference(model, sc.inputs, t[-1], t, y0=sim.initial_state(), options=sim.options)
+    Y = solve_reference(model, sc.inputs, t[-1], t, y0=sim.initial_state(), options=sim.options,
+                        rtol=1e-9, atol=1e-11)
     O = sim.output_series(Y, pad_inputs(sc.inputs(t)))
     names = list(sim.output_names)
     np.savez(path, t=t, theta=O[:, names.index("head.theta")], a_res=O[:, names.index("head.a_res")])
@@ -117,14 +125,71 @@ def measure(src: Path, set_name: str, scen: str, kw: dict, runs: int, ref: Path)
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def methods_study(repeat: int) -> dict:
+    """Embedded pairs against RK4 at the default step, same process, alternated (see --methods)."""
+    import time
+    from headneck import compile_model, load_parameters, simulate
+    from headneck.integrators import METHODS
+    from headneck.scenarios import get_scenario
+    sc = get_scenario("nbdl-15g-1635")
+    model = compile_model(load_parameters("active"))
+    kw = dict(impact_point=sc.impact_point, gravity=sc.gravity, rigid_base=sc.rigid_base)
+    T = 0.2
+    ref = ROOT / "benchmarks" / "results" / "reference" / "active-nbdl-15g-1635.npz"
+    reference("active", "nbdl-15g-1635", {}, ref)
+    R = np.load(ref)
+    configs = [("RK4", {})] + [(m, {"rtol": r, "atol": r * 1e-2}) for m, rs in
+                               (("BS3", (1e-4, 1e-5)), ("DOPRI5", (1e-3, 1e-4, 1e-5, 1e-6)))
+                               for r in rs]
+    runs = {}
+    for name, opt in configs:
+        simulate(model, sc.inputs, 0.01, record_dt=1e-3, method=name, **opt, **kw)   # warm
+    walls = {i: [] for i in range(len(configs))}
+    results = {}
+    for _ in range(repeat):
+        for i, (name, opt) in enumerate(configs):
+            t0 = time.perf_counter()
+            r = simulate(model, sc.inputs, T, record_dt=1e-3, method=name, **opt, **kw)
+            walls[i].append(time.perf_counter() - t0)
+            results[i] = r
+    base = min(walls[0])
+    for i, (name, opt) in enumerate(configs):
+        r = results[i]
+        n = len(r.time)
+        th = r.values[:, r.names.index("head.theta")]
+        a = r.values[:, r.names.index("head.a_res")]
+        T_ = METHODS[name]
+        if T_.adaptive:
+            evals = (r.stats["accepted"] + r.stats["rejected"]) * (len(T_.b) - (1 if T_.fsal else 0))
+        else:
+            evals = int(round(T / model.dt)) * len(T_.b)
+        runs[f"{name} {opt.get('rtol', '')}".strip()] = {
+            "wall_s": min(walls[i]), "wall_over_rk4": min(walls[i]) / base, "rhs_evaluations": evals,
+            "accepted": r.stats.get("accepted"), "rejected": r.stats.get("rejected"),
+            "err_head_theta_rad": float(np.max(np.abs(th - R["theta"][:n]))),
+            "err_head_a_rel_peak": float(np.max(np.abs(a - R["a_res"][:n])) / np.max(np.abs(R["a_res"][:n])))}
+    return {"scenario": "nbdl-15g-1635", "set": "active", "simulated_s": T, "rk4_dt_s": model.dt,
+            "runs": runs}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", type=Path, default=None, help="checkout to compare with")
     ap.add_argument("--repeat", type=int, default=3, help="processes per variant (alternated)")
     ap.add_argument("--runs", type=int, default=3, help="timed runs per process")
     ap.add_argument("--sets", nargs="+", default=["active", "reber1979"])
-    ap.add_argument("--json", type=Path, default=ROOT / "benchmarks" / "results" / "step.json")
+    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--methods", action="store_true", help="the embedded pairs against RK4")
     args = ap.parse_args(argv)
+    if args.methods:
+        rep = methods_study(args.repeat)
+        text = json.dumps(rep, indent=2)
+        print(text)
+        out = args.json or ROOT / "benchmarks" / "results" / "methods.json"
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text + "\n")
+        return 0
+    args.json = args.json or ROOT / "benchmarks" / "results" / "step.json"
     refdir = ROOT / "benchmarks" / "results" / "reference"
     refdir.mkdir(parents=True, exist_ok=True)
     variants = {"new": ROOT} | ({"base": args.base.resolve()} if args.base else {})
