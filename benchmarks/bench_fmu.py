@@ -8,8 +8,8 @@ goal 3).
 Scenario nbdl-15g-1635 (299 ms, gravity off as the FMU's default), parameter set ``--set``
 (default active; the FMU's parameter_set), 1 ms communication step, inputs held over each step
 (the scenario sampled at the communication points), substep 1e-4 s in both. Reported (seconds,
-best of --repeat, and the median), JSON to stdout and to --json (default
-benchmarks/results/fmu.json):
+best of --repeat, and the median, and the best process CPU time, which the load of a shared machine inflates less), JSON
+to stdout and to --json (default benchmarks/results/fmu.json):
 
 * ``library_step_loop``: the library doing exactly what the FMU does: ``Simulator.step(1 ms, u)``
   then ``Simulator.outputs()`` at every step (Simulator construction included).
@@ -161,13 +161,16 @@ def main(argv=None) -> int:
                 "fmpy_simulate_fmu_file_21_outputs": fmpy_file(MAIN_OUTPUTS),
                 "fmpy_fmu2slave_loop": fmu2slave_loop}
     samples = {k: [] for k in variants}
+    cpu = {k: [] for k in variants}
     for _ in range(args.repeat):
         for k, fn in variants.items():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             fn()
             samples[k].append(time.perf_counter() - t0)
+            cpu[k].append(time.process_time() - c0)
     for k, ts in samples.items():
-        res[k] = {"best": min(ts), "median": statistics.median(ts), "runs": len(ts)}
+        res[k] = {"best": min(ts), "median": statistics.median(ts), "runs": len(ts),
+                  "cpu_best": min(cpu[k])}
 
     # same numbers through the FMU and the library (held inputs, identical steps)
     r = simulate_fmu(unzipdir, model_description=md, validate=False, stop_time=stop,
@@ -190,6 +193,10 @@ def main(argv=None) -> int:
         "ratio_file_21_outputs": res["fmpy_simulate_fmu_file_21_outputs"]["best"] / lib,
         "ratio_21_outputs_vs_library_21": res["fmpy_simulate_fmu_21_outputs"]["best"]
         / res["library_step_loop_21_outputs"]["best"],
+        "cpu_ratio_21_outputs": res["fmpy_simulate_fmu_21_outputs"]["cpu_best"]
+        / res["library_step_loop"]["cpu_best"],
+        "cpu_ratio_file_21_outputs": res["fmpy_simulate_fmu_file_21_outputs"]["cpu_best"]
+        / res["library_step_loop"]["cpu_best"],
         "criterion_12": "fmpy_simulate_fmu_21_outputs <= 1.15 x and on the .fmu file <= 1.3 x library_step_loop",
         "criterion_12_met": res["fmpy_simulate_fmu_21_outputs"]["best"] <= 1.15 * lib
         and res["fmpy_simulate_fmu_file_21_outputs"]["best"] <= 1.3 * lib,

@@ -12,9 +12,11 @@ machine hits both alike. Without it only the working tree is measured.
 Per parameter set, scenario nbdl-15g-1635 (299 ms, gravity on) and ewing-thomas-1972 (Run 3,
 0.25 s), measured in each process:
 
-- ``rhs_us``: one ``headneck.dynamics.rhs`` evaluation on a mid-run state, inside a compiled loop.
+- ``rhs_us``: one ``headneck.dynamics.rhs`` evaluation on a mid-run state, inside a compiled loop
+  (process CPU time, which the load of a shared machine inflates less than wall time).
 - ``wall_per_sim_s``: ``headneck.simulate`` at the set's default step and method (1 ms records,
-  main outputs), best of the process's runs, seconds of wall time per simulated second.
+  main outputs), best of the process's runs, seconds of wall time per simulated second (and
+  ``cpu_per_sim_s``, the same in process CPU time; ``speedup_cpu`` its ratio).
 - ``err``: against the adaptive reference (scipy DOP853, rtol 1e-9, atol 1e-11, computed once
   in the working tree): largest error of head rotation (rad) and of the head CG acceleration
   relative to its peak, over the run at the 1 ms records.
@@ -61,9 +63,10 @@ model = compile_model(load_parameters(set_name))
 skw = dict(impact_point=sc.impact_point, gravity=sc.gravity, rigid_base=sc.rigid_base)
 run = lambda: simulate(model, sc.inputs, duration, record_dt=1e-3, **skw)
 r = run()
-walls = []
+walls, cpus = [], []
 for _ in range(runs):
-    t0 = time.perf_counter(); r = run(); walls.append(time.perf_counter() - t0)
+    t0, c0 = time.perf_counter(), time.process_time(); r = run()
+    walls.append(time.perf_counter() - t0); cpus.append(time.process_time() - c0)
 sim = Simulator(model, **skw)
 mid = len(r.time) // 2
 y = np.ascontiguousarray(r.states[mid]); u = np.ascontiguousarray(pad_inputs(sc.inputs(r.time[mid:mid + 1])[0]))
@@ -79,8 +82,8 @@ O, A, S = sim.options, model.arrays, sim._scratch
 loop(10, y, u, O, A, S, ydot)
 ts = []
 for _ in range(5):
-    t0 = time.perf_counter(); loop(20000, y, u, O, A, S, ydot); ts.append((time.perf_counter() - t0) / 20000)
-out = {"wall_s": min(walls), "walls": walls, "duration": float(r.time[-1]), "rhs_us": min(ts) * 1e6,
+    t0 = time.process_time(); loop(20000, y, u, O, A, S, ydot); ts.append((time.process_time() - t0) / 20000)
+out = {"wall_s": min(walls), "walls": walls, "cpu_s": min(cpus), "duration": float(r.time[-1]), "rhs_us": min(ts) * 1e6,
        "dt": sim.dt, "method": sim.tableau.name}
 try:
     ref = np.load(ref_file)
@@ -211,12 +214,14 @@ def main(argv=None) -> int:
                 best = min(ok, key=lambda s: s["wall_s"])
                 case[k] = {"dt_s": best["dt"], "method": best["method"],
                            "wall_per_sim_s": best["wall_s"] / best["duration"],
+                           "cpu_per_sim_s": min(s["cpu_s"] for s in ok) / best["duration"],
                            "wall_per_sim_s_median": statistics.median(s["wall_s"] for s in ok) / best["duration"],
                            "rhs_us": min(s["rhs_us"] for s in ok),
                            "err_head_theta_rad": best.get("err_head_theta_rad"),
                            "err_head_a_rel_peak": best.get("err_head_a_rel_peak")}
             if "base" in case and "wall_per_sim_s" in case.get("base", {}) and "wall_per_sim_s" in case["new"]:
                 case["speedup"] = case["base"]["wall_per_sim_s"] / case["new"]["wall_per_sim_s"]
+                case["speedup_cpu"] = case["base"]["cpu_per_sim_s"] / case["new"]["cpu_per_sim_s"]
                 case["rhs_speedup"] = case["base"]["rhs_us"] / case["new"]["rhs_us"]
             report["cases"].append(case)
             print(json.dumps(case), file=sys.stderr)

@@ -154,10 +154,15 @@ class Simulator:
         self.stats = {"accepted": 0, "rejected": 0}   # steps of an embedded pair
         self.detail = detail
         self._scratch = make_scratch(model.arrays, len(self.tableau.b))
-        self._layout = layout(model)
-        self.output_names, self.output_units = output_spec(model, detail)
-        self.output_descriptions = tuple(describe(n) for n in self.output_names)
-        self.state_names = state_names(model)
+        # what depends on the model and detail alone is built once per model (a Simulator is
+        # made per run, per FMU instance and per sweep case; describe() alone costs ~10 ms)
+        spec = model.__dict__.setdefault("_simulator_spec", {})
+        if detail not in spec:
+            names, units = output_spec(model, detail)
+            spec[detail] = (layout(model), names, units, tuple(describe(n) for n in names),
+                            state_names(model))
+        (self._layout, self.output_names, self.output_units, self.output_descriptions,
+         self.state_names) = spec[detail]
         self._out = np.zeros(len(self.output_names))
         self._ydot = np.zeros(model.n_state)
         self._norec = np.zeros((1, model.n_state))

@@ -48,7 +48,10 @@ from pythonfmu.default_experiment import DefaultExperiment
 from . import codec, naming, runtime
 
 _MANIFEST = runtime.load_manifest()
-_MODEL_CACHE: dict[tuple, Any] = {}  # compiled models are immutable: shared between instances
+# Compiled models are immutable: shared between the instances of a process (pythonfmu re-runs the
+# slave script at every fmi2Instantiate, but this module is imported once per process), keyed by
+# the parameter set's name or the parameter file's content, the options and the scale factors.
+_MODEL_CACHE: dict[tuple, Any] = {}
 _LIVE: "weakref.WeakSet[HeadNeckSlave]" = weakref.WeakSet()
 
 # At most this many RK substeps in one fmi2DoStep (communicationStepSize / substep): about 5 s of
@@ -250,8 +253,12 @@ class HeadNeckSlave(Fmi2Slave):
             path = os.path.abspath(pf)
             if not os.path.isfile(path):
                 raise ParameterError(f"parameter_file {pf!r}: no such file ({path})")
-            st = os.stat(path)
-            file_key = (path, st.st_mtime_ns, st.st_size)
+            # keyed by content: the same file in another folder (a copy beside another FMU
+            # extraction, a sweep case's temporary folder) reuses the compiled model; an edited
+            # file does not
+            import hashlib
+            with open(path, "rb") as fh:
+                file_key = ("sha256", hashlib.sha256(fh.read()).hexdigest())
         else:
             path, file_key = self._str["parameter_set"], self._str["parameter_set"]
         scales = tuple(self._par[n] for n, _, _ in naming.SCALES)
