@@ -10,8 +10,8 @@ The MuJoCo model is built from the compiled headneck model (``headneck.compile_m
 - one body per segment at its initial CG, with its mass and (planar) moment of inertia, free in
   the sagittal plane through three joints (slide x, slide z, hinge y); the prescribed base (T3)
   is welded to the world;
-- every element (ligament, muscle, disk spring, dashpot) as a two-site spatial tendon between its
-  attachment points, with the element's stiffness, damping and rest length: linear springs and
+- every element (ligament, muscle, disk spring, dashpot) as a spatial tendon through its
+  attachment points (and a curved muscle's via points), with the element's stiffness, damping and rest length: linear springs and
   dashpots as they are, the nonlinear laws linearised at rest (rubber ligament k = A (a b + B c)/L0;
   Kelvin-Voigt muscle k = 0 at rest, its damping C; Hill muscle: the slope of force-velocity at 0
   times F_max a_base/(L_opt v_max), plus C, and no stiffness (f_L' = 0, passive 0 at L_opt);
@@ -76,11 +76,20 @@ def mjcf(model, rigid: int) -> str:
            '  <option timestep="1e-4" gravity="0 0 -9.80665"><flag contact="disable"/></option>',
            '  <worldbody>']
     sites: dict[int, list[str]] = {i: [] for i in range(n)}
+    path: dict[int, list[str]] = {}
+    via_ptr = getattr(A, "el_via", None)
     for e in range(A.el_law.shape[0]):
-        for j in range(2):
-            seg = int(A.el_seg[e, j])
-            rx, rz = A.el_r[e, 2 * j], A.el_r[e, 2 * j + 1]
-            sites[seg].append(f'      <site name="e{e}{"ab"[j]}" pos="{rx:.9g} 0 {rz:.9g}" size="0.001"/>')
+        names = []
+        pts = [(int(A.el_seg[e, 0]), A.el_r[e, 0], A.el_r[e, 1])]
+        if via_ptr is not None:        # a curved muscle: its via points, in order
+            pts += [(int(A.via_seg[v]), A.via_r[v, 0], A.via_r[v, 1])
+                    for v in range(via_ptr[e], via_ptr[e + 1])]
+        pts.append((int(A.el_seg[e, 1]), A.el_r[e, 2], A.el_r[e, 3]))
+        for j, (seg, rx, rz) in enumerate(pts):
+            name = f"e{e}p{j}"
+            names.append(name)
+            sites[seg].append(f'      <site name="{name}" pos="{rx:.9g} 0 {rz:.9g}" size="0.001"/>')
+        path[e] = names
     for i in range(n):
         x, z = A.p0[i]
         m, I = float(A.mass[i]), float(A.inertia[i])
@@ -96,8 +105,9 @@ def mjcf(model, rigid: int) -> str:
     out.append('  <tendon>')
     for e in range(A.el_law.shape[0]):
         k, c = linearized(model, e)
+        via = "".join(f'<site site="{p}"/>' for p in path[e])
         out.append(f'    <spatial name="t{e}" stiffness="{k:.9g}" damping="{c:.9g}" '
-                   f'springlength="{A.el_L0[e]:.9g}"><site site="e{e}a"/><site site="e{e}b"/></spatial>')
+                   f'springlength="{A.el_L0[e]:.9g}">{via}</spatial>')
     out.append('  </tendon>')
     out.append('</mujoco>')
     return "\n".join(out)
