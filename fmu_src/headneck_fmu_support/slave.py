@@ -48,7 +48,10 @@ from pythonfmu.default_experiment import DefaultExperiment
 from . import codec, naming, runtime
 
 _MANIFEST = runtime.load_manifest()
-_MODEL_CACHE: dict[tuple, Any] = {}  # compiled models are immutable: shared between instances
+# Compiled models are immutable: shared between the instances of a process (pythonfmu re-runs the
+# slave script at every fmi2Instantiate, but this module is imported once per process), keyed by
+# the parameter set's name or the parameter file's content, the options and the scale factors.
+_MODEL_CACHE: dict[tuple, Any] = {}
 _LIVE: "weakref.WeakSet[HeadNeckSlave]" = weakref.WeakSet()
 
 # At most this many RK substeps in one fmi2DoStep (communicationStepSize / substep): about 5 s of
@@ -250,8 +253,12 @@ class HeadNeckSlave(Fmi2Slave):
             path = os.path.abspath(pf)
             if not os.path.isfile(path):
                 raise ParameterError(f"parameter_file {pf!r}: no such file ({path})")
-            st = os.stat(path)
-            file_key = (path, st.st_mtime_ns, st.st_size)
+            # keyed by content: the same file in another folder (a copy beside another FMU
+            # extraction, a sweep case's temporary folder) reuses the compiled model; an edited
+            # file does not
+            import hashlib
+            with open(path, "rb") as fh:
+                file_key = ("sha256", hashlib.sha256(fh.read()).hexdigest())
         else:
             path, file_key = self._str["parameter_set"], self._str["parameter_set"]
         scales = tuple(self._par[n] for n, _, _ in naming.SCALES)
@@ -401,14 +408,15 @@ class HeadNeckSlave(Fmi2Slave):
                                         f"the {MAX_SUBSTEPS} allowed in one step; use smaller "
                                         f"communication steps")
             return False
-        saved = sim.get_state()
+        # Simulator.step replaces (never mutates) t, u and y, so holding them is the saved state
+        saved = (sim.t, sim.u, sim.y)
         if self._fast is not None:
             self._u = self._fast_in.tolist()
         try:
             sim.step(h, np.array(self._u))
             y = sim.outputs()
         except _LIB[6] as e:  # SimulationError
-            sim.set_state(saved)
+            sim.t, sim.u, sim.y = saved
             self._evaluate()
             self._report(runtime.DISCARD, f"fmi2DoStep from t={_fmt(t)} s over {h!r} s discarded: "
                                           f"{e}; state restored to t={_fmt(t)} s")
@@ -418,7 +426,7 @@ class HeadNeckSlave(Fmi2Slave):
         self._set_outputs(y)
         if not math.isfinite(y.sum()):  # a NaN or inf output (or a sum beyond 1e308)
             bad = [n for n, v in zip(self.output_names, self._out) if not math.isfinite(v)]
-            sim.set_state(saved)
+            sim.t, sim.u, sim.y = saved
             self._evaluate()
             self._report(runtime.DISCARD, f"fmi2DoStep from t={_fmt(t)} s over {h!r} s discarded: "
                                           f"the state diverged (non-finite {', '.join(bad[:4])}); "
