@@ -8,7 +8,10 @@ condyles, head frame), ``neck.lower.*`` (at the C7-T1 disc centre, T1 frame) and
 ``chin_chest.head_torso.{force,contact}``,
 ``cord.<level>.strain`` (posterior longitudinal ligament strain, the paper's spinal-cord strain),
 ``angle.<level>`` (intervertebral angle, upper minus lower, flexion +), the largest ligament and
-muscle stress and strain, and with ``detail`` every ligament and muscle force, stress and strain.
+muscle stress and strain, every segment's pose ``seg.<segment>.{x,z,theta}`` (CG in the global
+frame and rotation from the initial posture: with the pose at the first record this is all a
+figure of the deformed spine needs, so a harness can draw it from recorded signals alone), and
+with ``detail`` every ligament and muscle force, stress and strain.
 
 Section loads are the loads the part below a cut exerts on the part above, in SAE J211 axes of
 the stated frame (x anterior, y right, z inferior): Fx = F.ex, Fz = -F.ez (tension +),
@@ -89,6 +92,9 @@ OUTPUT_PATTERNS: tuple[tuple[str, str, str], ...] = tuple(
     ("ligament.max_strain", "1", "largest strain over all ligaments"),
     ("muscle.max_stress", "Pa", "largest stress T/A over all muscles (dashpot force included)"),
     ("muscle.max_strain", "1", "largest strain over all muscles"),
+    ("seg.<segment>.x", "m", "segment CG x position (anterior +), global frame"),
+    ("seg.<segment>.z", "m", "segment CG z position (superior +), global frame"),
+    ("seg.<segment>.theta", "rad", "segment rotation about +y from the initial posture, flexion +"),
     ("ligament.<name>.force", "N", "ligament tension (detail=True), ≥ 0"),
     ("ligament.<name>.stress", "Pa", "ligament stress T/A (detail=True)"),
     ("ligament.<name>.strain", "1", "ligament engineering strain (L − L0)/L0 (detail=True), negative when slack"),
@@ -98,12 +104,13 @@ OUTPUT_PATTERNS: tuple[tuple[str, str, str], ...] = tuple(
     ("muscle.<name>.strain", "1", "muscle engineering strain (detail=True)"),
 )
 
-_PLACEHOLDERS = {"<level>": r"[A-Za-z0-9]+_[A-Za-z0-9]+", "<name>": r"(?!max_)[A-Za-z0-9_.]+?"}
+_PLACEHOLDERS = {"<level>": r"[A-Za-z0-9]+_[A-Za-z0-9]+", "<name>": r"(?!max_)[A-Za-z0-9_.]+?",
+                 "<segment>": r"[A-Za-z0-9_]+"}
 _DETAIL_LIGAMENT = ("force", "stress", "strain", "failure_ratio")
 
 
 def _pattern_regex(pattern: str) -> re.Pattern:
-    parts = re.split(r"(<level>|<name>)", pattern)
+    parts = re.split(r"(<level>|<name>|<segment>)", pattern)
     return re.compile("^" + "".join(_PLACEHOLDERS.get(p, re.escape(p)) for p in parts) + "$")
 
 
@@ -182,6 +189,7 @@ def output_spec(model: Model, detail: bool = False) -> tuple[tuple[str, ...], tu
     spec += [("ligament.max_stress", "Pa"), ("muscle.max_stress", "Pa"),
              ("ligament.max_strain", "1"), ("muscle.max_strain", "1"),
              ("ligament.max_failure_ratio", "1")]
+    spec += segment_pose_spec(model.segment_names)
     if detail:
         for kind in ("ligament", "muscle"):
             for e in model.elements_of(kind):
@@ -192,6 +200,12 @@ def output_spec(model: Model, detail: bool = False) -> tuple[tuple[str, ...], tu
                     spec.append((f"{kind}.{nm}.failure_ratio", "1"))
     names, units = zip(*spec)
     return tuple(names), tuple(units)
+
+
+def segment_pose_spec(segments) -> list[tuple[str, str]]:
+    """(name, unit) of the segment poses ``seg.<segment>.x/z/theta``, segments base first."""
+    return [(f"seg.{s}.{q}", u) for s in segments for q, u in (("x", "m"), ("z", "m"),
+                                                                  ("theta", "rad"))]
 
 
 @njit(cache=True, error_model="numpy")
@@ -335,6 +349,9 @@ def evaluate(y, u, O, A, L, S, ydot, out, detail: bool):
         em = max(em, S.strain[e])
     out[k], out[k + 1], out[k + 2], out[k + 3], out[k + 4] = ml, mm, el, em, fr
     k += 5
+    for i in range(n):                         # segment poses: CG (global) and rotation
+        out[k], out[k + 1], out[k + 2] = y[3 * i], y[3 * i + 1], y[3 * i + 2]
+        k += 3
     if detail:
         for idx in (L.lig, L.mus):
             for i in range(idx.shape[0]):
