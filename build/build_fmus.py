@@ -1,16 +1,21 @@
 #!/usr/bin/env python3
 """Build HeadNeck.fmu (FMI 2.0 co-simulation) from fmu_src/ with pythonfmu 0.7.0.
 
-    python build/build_fmus.py [--out build/out/HeadNeck.fmu] [--library DIR] [--no-validate]
+    python build/build_fmus.py [--out build/out/HeadNeck.fmu] [--library DIR]
+                               [--parameters NAME|FILE] [--no-validate]
 
 Steps:
- 1. Ask the library for the outputs: ``Simulator.output_names`` / ``output_units`` of the default
-    model (the FMU's output list is generated from the library, never hand-written), and write
-    them with descriptions, the build environment and the library version to
+ 1. Stage the slave (fmu_src/headneck_fmu.py + fmu_src/headneck_fmu_support/), a copy of the
+    ``headneck`` package as ``headneck_fmu_support/headneck`` (the FMU imports it under that
+    name only, never as ``headneck``, so that it is self-contained: a host that imported its own
+    ``headneck``, as crashsim does for the run report, cannot swap the FMU's model for the
+    host's, nor the other way round; pythonfmu #228), ``requirements.txt`` (numpy, scipy,
+    numba: what it needs at run time) and, with ``--parameters FILE``, that parameter file
+    (``headneck_fmu_support/parameters/<stem>.toml``, the FMU's default ``parameter_set``).
+ 2. Ask the bundled library for the outputs: ``Simulator.output_names`` / ``output_units`` (the
+    FMU's output list is generated from the library, never hand-written), and write them with
+    descriptions, the build environment, the library version and the default parameter set to
     ``resources/headneck_fmu_support/manifest.json``.
- 2. Stage the slave (fmu_src/headneck_fmu.py + fmu_src/headneck_fmu_support/), a copy of the
-    ``headneck`` package (bundled in resources/, so the FMU does not need it installed) and
-    ``requirements.txt`` (numpy, scipy, numba: what it needs at run time).
  3. Find which outputs depend on which inputs and parameters at initialisation, by running the
     slave class itself at perturbed values (declared as ModelStructure/InitialUnknowns), and
     check that outputs have no direct feedthrough while stepping (Outputs dependencies="").
@@ -32,6 +37,7 @@ import argparse
 import datetime as _dt
 import html
 import importlib
+import importlib.util
 import json
 import math
 import os
@@ -56,6 +62,9 @@ INNER_BINARY = f"{MODEL_ID}_pythonfmu.so"
 RUNTIME_MODULES = ["numpy", "numba"]  # imported on the FMU's simulation path
 _REQ_NAMES = ("numpy", "scipy", "numba", "tomli")
 PLATFORMS = ("linux64",)  # the binaries shipped (built and tested); see repack_fmu
+BUNDLED = "headneck_fmu_support.headneck"   # the library's name inside the FMU
+BUNDLED_DIR = Path("headneck_fmu_support") / "headneck"
+PARAMETERS_DIR = Path("headneck_fmu_support") / "parameters"   # a --parameters FILE goes here
 
 
 def log(msg: str) -> None:
@@ -65,25 +74,39 @@ def log(msg: str) -> None:
 # ----------------------------------------------------------------------------------------------
 # library and environment
 # ----------------------------------------------------------------------------------------------
-def import_library(library: Path | None):
-    """Import headneck (from ``library``, a package directory, if given)."""
+def library_dir(library: Path | None) -> Path:
+    """The headneck package folder to bundle: ``library`` if given, else the importable one
+    (found, not imported: the build runs the bundled copy only)."""
     if library is not None:
         library = library.resolve()
         if not (library / "__init__.py").is_file():
             sys.exit(f"--library {library}: not a package directory (no __init__.py)")
-        sys.path.insert(0, str(library.parent))
-        for k in [k for k in sys.modules if k == "headneck" or k.startswith("headneck.")]:
-            del sys.modules[k]
-    hn = importlib.import_module("headneck")
-    return hn, Path(hn.__file__).resolve().parent
+        return library
+    spec = importlib.util.find_spec("headneck")
+    if spec is None or not spec.submodule_search_locations:
+        sys.exit("build: no importable headneck package (install it, or pass --library DIR)")
+    return Path(list(spec.submodule_search_locations)[0]).resolve()
 
 
-def library_outputs(hn) -> list[dict]:
+def bundled_library():
+    """The staged copy of headneck as the FMU imports it (``headneck_fmu_support.headneck``)."""
+    return importlib.import_module(BUNDLED)
+
+
+def library_outputs(hn, default_set: str) -> list[dict]:
     """[{name, unit, description}] from the library: the outputs of the built-in set with every
-    optional group and the activation drives (``active``), a superset of every built-in set's;
-    a run with a set that lacks some (contact pairs it does not have) reports them as 0."""
+    optional group and the activation drives (``active``) and of the build's default set, in the
+    library's order (a superset of every built-in set's); a run with a set that lacks some
+    (contact pairs it does not have) reports them as 0."""
     from headneck_fmu_support import naming  # noqa: WPS433 (staged on sys.path)
     sim = hn.Simulator(hn.compile_model(hn.load_parameters("active")))
+    if default_set != "active":
+        names = set(sim.output_names)
+        other = hn.Simulator(hn.compile_model(hn.load_parameters(default_set)))
+        extra = [n for n in other.output_names if n not in names]
+        if extra:
+            sys.exit(f"build: --parameters {default_set}: outputs {extra[:5]} are not among the "
+                     "outputs of the built-in set 'active' (the FMU declares those)")
     outs = []
     for name, unit, base in zip(sim.output_names, sim.output_units, sim.output_descriptions):
         naming.parse_unit(unit)  # fails the build on a unit we cannot declare
@@ -144,7 +167,7 @@ def requirements() -> str:
             keep.append(d)
     lines = ["# Run-time requirements of HeadNeck.fmu (pythonfmu: `pythonfmu deploy -f HeadNeck.fmu`).",
              "# numpy and numba are used on every step; scipy only by headneck.filters.",
-             "# The headneck package itself is bundled in resources/headneck."]
+             "# The headneck package itself is bundled in resources/headneck_fmu_support/headneck."]
     return "\n".join(lines + keep) + "\n"
 
 
@@ -154,14 +177,35 @@ def requirements() -> str:
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi", "*.nbc", ".pytest_cache")
 
 
-def stage(staging: Path, lib_dir: Path) -> Path:
+def stage(staging: Path, lib_dir: Path, parameters: str | None) -> tuple[Path, str]:
+    """Stage the slave, the bundled library and the requirements; returns (folder, the default
+    parameter set: a built-in name, or the stem of the bundled ``--parameters`` file)."""
     src = staging / "src"
     src.mkdir(parents=True)
     shutil.copy2(FMU_SRC / "headneck_fmu.py", src / "headneck_fmu.py")
     shutil.copytree(FMU_SRC / "headneck_fmu_support", src / "headneck_fmu_support", ignore=_IGNORE)
-    shutil.copytree(lib_dir, src / "headneck", ignore=_IGNORE)
+    shutil.copytree(lib_dir, src / BUNDLED_DIR, ignore=_IGNORE)
     (src / "requirements.txt").write_text(requirements())
-    return src
+    default = "reber1979"
+    if parameters:
+        p = Path(parameters)
+        if p.suffix == ".toml" or p.exists():
+            if not p.is_file():
+                sys.exit(f"--parameters {parameters}: no such file")
+            builtin = {f.stem for f in (lib_dir / "data").glob("*.toml")}
+            if p.stem in builtin:
+                sys.exit(f"--parameters {parameters}: the file's name {p.stem!r} is a built-in "
+                         "set's; rename the file")
+            (src / PARAMETERS_DIR).mkdir()
+            shutil.copy2(p, src / PARAMETERS_DIR / f"{p.stem}.toml")
+        default = p.stem
+    return src, default
+
+
+def bundled_sets(src: Path) -> dict[str, str]:
+    """{name: path relative to resources/} of the parameter files bundled with --parameters."""
+    d = src / PARAMETERS_DIR
+    return {f.stem: f.relative_to(src).as_posix() for f in sorted(d.glob("*.toml"))} if d.is_dir() else {}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -170,8 +214,8 @@ def stage(staging: Path, lib_dir: Path) -> Path:
 _WARM = """
 import sys
 sys.path.insert(0, {src!r})
-import headneck_fmu, headneck
-assert headneck.__file__.startswith({src!r}), headneck.__file__
+import headneck_fmu, headneck_fmu_support.headneck as lib
+assert lib.__file__.startswith({src!r}), lib.__file__
 s = headneck_fmu.HeadNeck(instance_name="numba-warm-up", resources={src!r})
 s._report_fn = None
 s.setup_experiment(0.0, None, None)
@@ -182,12 +226,14 @@ assert s._fault is None, s._fault
 for k in range(3):
     assert s.do_step(k * 1e-3, 1e-3)
 s.get_real(list(s._vr_out))
+assert "headneck" not in sys.modules, "the slave imported a headneck other than its own"
 """
 
 
 def warm_numba_cache(src: Path) -> list[Path]:
     """Compile the bundled headneck's numba functions once, in a fresh process, so that their
-    cache (headneck/__pycache__/*.nbi, *.nbc, next to the sources) ships in the FMU. numba keys the
+    cache (headneck_fmu_support/headneck/__pycache__/*.nbi, *.nbc, next to the sources) ships
+    in the FMU; the process also checks that the slave never imports a module ``headneck``. numba keys the
     cache on the source contents (and the CPU): an extracted FMU loads it instead of compiling
     for seconds; on another CPU numba recompiles as usual."""
     r = subprocess.run([sys.executable, "-c", _WARM.format(src=str(src))], cwd=str(src),
@@ -195,7 +241,7 @@ def warm_numba_cache(src: Path) -> list[Path]:
     if r.returncode != 0:
         log(f"WARNING: numba warm-up failed, the FMU compiles at first use:\n{r.stderr[-2000:]}")
         return []
-    return sorted(p for p in (src / "headneck").rglob("__pycache__/*") if p.suffix in (".nbi", ".nbc"))
+    return sorted(p for p in (src / BUNDLED_DIR).rglob("__pycache__/*") if p.suffix in (".nbi", ".nbc"))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -598,7 +644,8 @@ def write_documentation(doc_dir: Path, md_root: ET.Element, manifest: dict, hn, 
         libpython=e(env["libpython"] or "(not found: set HEADNECK_FMU_LIBPYTHON)"),
         python_home=e(env["python_home"]), site_packages=e(os.pathsep.join(env["site_packages"])),
         requirements=e(manifest["requirements"]), dependencies=e(deps_text),
-        parameter_set=e(manifest["parameters"]["title"]), n_sources=len(srcs), source_rows=src_rows,
+        parameter_set=e(manifest["parameters"]["title"]),
+        default_set=e(manifest["defaults"]["parameter_set"]), n_sources=len(srcs), source_rows=src_rows,
         fmi_behaviour=fmi_behaviour_html(shim, "headneck_fmu_", HEADNECK_ERRORS),
         max_substeps=f"{MAX_SUBSTEPS:,}", platforms=", ".join(PLATFORMS),
     )
@@ -644,28 +691,37 @@ def git_commit() -> str:
         return ""
 
 
-def build(out: Path, library: Path | None = None, validate: bool = True) -> Path:
-    hn, lib_dir = import_library(library)
+def build(out: Path, library: Path | None = None, validate: bool = True,
+          parameters: str | None = None) -> Path:
+    """Build HeadNeck.fmu from the library (``library``: its package folder, default the
+    importable one) with ``parameters`` (a built-in set or a TOML file) as its default
+    parameter_set."""
+    lib_dir = library_dir(library)
     from pythonfmu.builder import FmuBuilder
 
     out = out.resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="headneck_fmu_build_") as tmp:
         staging = Path(tmp)
-        src = stage(staging, lib_dir)
+        src, default_set = stage(staging, lib_dir, parameters)
         sys.path.insert(0, str(src))
         for k in [k for k in sys.modules if k.startswith("headneck_fmu")]:
             del sys.modules[k]
         try:
-            outputs = library_outputs(hn)
+            hn = bundled_library()
+            sets = bundled_sets(src)
+            ps = hn.load_parameters(str(src / sets[default_set]) if default_set in sets else default_set)
+            outputs = library_outputs(hn, str(src / sets[default_set]) if default_set in sets
+                                      else default_set)
             env = python_environment()
-            ps = hn.load_parameters()
             manifest = {
                 "model_identifier": MODEL_ID,
                 "built": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
                 "library": {"version": getattr(hn, "__version__", "unknown"), "commit": git_commit(),
                             "source": str(lib_dir)},
                 "parameters": {"name": ps.meta.get("name", ""), "title": ps.meta.get("title", "")},
+                "defaults": {"parameter_set": default_set},
+                "bundled_sets": sets,
                 "outputs": outputs,
                 "environment": env,
                 "runtime_modules": RUNTIME_MODULES,
@@ -685,7 +741,7 @@ def build(out: Path, library: Path | None = None, validate: bool = True) -> Path
             (doc_dir / "index.html").write_text("placeholder")
             fmu0 = FmuBuilder.build_FMU(
                 src / "headneck_fmu.py", dest=pfmu_dir,
-                project_files=[src / "headneck_fmu_support", src / "headneck", src / "requirements.txt"],
+                project_files=[src / "headneck_fmu_support", src / "requirements.txt"],
                 documentation_folder=doc_dir, needsExecutionTool=False,
                 canGetAndSetFMUstate=True, canSerializeFMUstate=True,
                 canHandleVariableCommunicationStepSize=True)
@@ -725,9 +781,12 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="FMU file to write")
     ap.add_argument("--library", type=Path, default=None,
                     help="headneck package directory to bundle (default: the importable one)")
+    ap.add_argument("--parameters", default=None, metavar="NAME|FILE",
+                    help="the FMU's default parameter_set: a built-in set (reber1979, active) or "
+                         "a TOML parameter file, bundled in the FMU (default: reber1979)")
     ap.add_argument("--no-validate", action="store_true", help="skip fmpy validation")
     args = ap.parse_args(argv)
-    build(args.out, args.library, validate=not args.no_validate)
+    build(args.out, args.library, validate=not args.no_validate, parameters=args.parameters)
     return 0
 
 

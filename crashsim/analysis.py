@@ -9,10 +9,10 @@ Nij (Hybrid III 50th male), Nkm and neck peak forces from neck.upper.Fx/Fz/My (C
 t1.ax and head.ax (CFC 60) up to the end of head-restraint contact (Seat.hr.contact) when there
 was contact, else over the whole record.
 
-The deformed-spine figure needs every segment's state, which an FMU does not output: the run is
-replayed with the headneck library (headneck.Simulator, the same parameters, the recorded
-HeadNeck inputs held over each communication step, i.e. exactly what the FMU integrated) and
-the replay is checked against the recorded head rotation before it is drawn.
+Everything here works on the recorded signals alone: the figures, peaks and criteria of a run
+come from the FMUs' outputs (the deformed spine from HeadNeck.fmu's segment poses
+``seg.<segment>.x/z/theta``, headneck.plotting.plot_spine_poses), never from the headneck
+library's model, so that a swapped HeadNeck.fmu is drawn and judged as it ran.
 """
 from __future__ import annotations
 
@@ -69,8 +69,9 @@ def criteria(r: Result) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------------------------------
-def _hn_result(r: Result, states=None):
-    """A headneck Result of the HeadNeck columns alone, prefix removed (for headneck.plotting)."""
+def _hn_result(r: Result) -> Result:
+    """A headneck Result of the HeadNeck columns alone, prefix removed (for headneck.plotting);
+    its inputs are the recorded HeadNeck inputs (row n+1 holds those of step n)."""
     names = [n[len(HN):] for n in r.names if n.startswith(HN)]
     cols = [i for i, n in enumerate(r.names) if n.startswith(HN)]
     units = [r.units[i] for i in cols]
@@ -88,46 +89,7 @@ def _hn_result(r: Result, states=None):
     names = [names[j] for j in keep]
     vals = r.values[:, [cols[j] for j in keep]]
     return Result(r.time, vals, tuple(names), tuple(units[j] for j in keep),
-                  states if states is not None else np.zeros((len(r.time), 1)), u)
-
-
-def replay_states(r: Result, headneck_params: dict, indices: list[int]):
-    """Segment states at the given row indices by replaying the recorded HeadNeck inputs."""
-    from headneck import Simulator, compile_model, load_parameters
-    from headneck import params as hparams
-    pf = headneck_params.get("parameter_file") or None
-    ps = load_parameters(pf)
-    scale_map = {"scale.muscle_area": [("muscles", "area", None)],
-                 "scale.ligament_area": [("ligaments", "area", None)],
-                 "scale.disk_stiffness": [("springs", "stiffness", "disk")],
-                 "scale.damping": [("dampers", "damping", None), ("muscles", "damping", None)]}
-    for key, targets in scale_map.items():
-        f = float(headneck_params.get(key, 1.0))
-        if f != 1.0:
-            for kind, fld, st in targets:
-                ps = hparams.scale(ps, kind, fld, f, **({"structure": st} if st else {}))
-    model = compile_model(ps)
-    sim = Simulator(model, dt=float(headneck_params.get("substep", 1e-4)),
-                    gravity=bool(headneck_params.get("gravity", False)),
-                    impact_point=(float(headneck_params.get("impact.x", 0.0)),
-                                  float(headneck_params.get("impact.z", 0.0))))
-    hr = _hn_result(r)
-    want = set(indices)
-    states = np.zeros((len(r.time), model.n_state))
-    theta = np.zeros(len(r.time))
-    states[0] = sim.y
-    theta[0] = sim.y[3 * (model.n_segments - 1) + 2]
-    h = float(r.time[1] - r.time[0])
-    last = max(indices)
-    ih = 3 * (model.n_segments - 1) + 2
-    for k in range(last):
-        sim.step(h, hr.inputs[k])
-        theta[k + 1] = sim.y[ih]
-        if k + 1 in want:
-            states[k + 1] = sim.y
-    rec = r[HN + "head.theta"][: last + 1]
-    err = float(np.max(np.abs(theta[: last + 1] - rec)))
-    return model, states, err
+                  np.zeros((len(r.time), 0)), u)
 
 
 #: The panel figures: key -> (title, grid (rows, columns), size in inches, panels). A panel is
@@ -182,21 +144,25 @@ def plot_panels(r: Result, key: str, name: str, path: Path) -> Path:
     return plotting.save(fig, path)
 
 
-def plot_spine(r: Result, name: str, headneck_params: dict, times: list[float] | None,
-               path: Path) -> tuple[Path, list[str]]:
-    """The deformed spine at the given times (s; default four evenly spaced), from the library
-    replay of the recorded HeadNeck inputs; notes when the replay differs from the FMU."""
+def spine_indices(r: Result, times: list[float] | None) -> list[int]:
+    """Rows of the deformed-spine figure: the records nearest ``times`` (s; default four evenly
+    spaced over the run)."""
+    times = times if times else list(np.linspace(0, r.time[-1], 4))
+    return sorted({int(np.argmin(np.abs(r.time - t))) for t in times})
+
+
+def plot_spine(r: Result, name: str, times: list[float] | None, path: Path) -> Path:
+    """The deformed spine at the given times from HeadNeck.fmu's recorded segment poses
+    (``HeadNeck.seg.<segment>.x/z/theta``; a HeadNeck FMU without them: ValueError, which the
+    report turns into a note)."""
     from headneck import plotting
-    times = times or list(np.linspace(0, r.time[-1], 4))
-    idx = sorted({int(np.argmin(np.abs(r.time - t))) for t in times})
-    model, states, err = replay_states(r, headneck_params, idx)
-    notes = []
-    if err > 1e-6:
-        notes.append(f"spine.png: the library replay differs from the FMU by {err:.3g} rad "
-                     "(another HeadNeck FMU?); figure drawn from the replay")
-    plotting.plot_spine(_hn_result(r, states), model, path, indices=idx,
-                        title=f"{name}: deformed spine")
-    return path, notes
+    hr = _hn_result(r)
+    try:
+        plotting.segment_poses(hr)
+    except ValueError:
+        raise ValueError("HeadNeck.fmu outputs no segment poses (seg.<segment>.x/z/theta)") from None
+    return plotting.plot_spine_poses(hr, path, indices=spine_indices(r, times),
+                                     title=f"{name}: deformed spine")
 
 
 def figure_jobs(r: Result, scenario, out: Path) -> list:
@@ -209,6 +175,5 @@ def figure_jobs(r: Result, scenario, out: Path) -> list:
     jobs += [(key, f"{here}:plot_panels", (r, key, scenario.name, out / f"{key}.png"), {})
              for key in PANEL_FIGURES]
     jobs.append(("spine", f"{here}:plot_spine",
-                 (r, scenario.name, dict(scenario.headneck),
-                  scenario.analysis.get("spine_times"), out / "spine.png"), {}))
+                 (r, scenario.name, scenario.analysis.get("spine_times"), out / "spine.png"), {}))
     return jobs

@@ -22,6 +22,12 @@ Time is computed as t_n = t0 + n·h (never accumulated). Two algorithms:
     then all outputs are read (what fmpy.ssp.simulate_ssp and libcosim's fixed-step algorithm do;
     every coupling gets a one-step delay).
 
+Initial connections (``System.initial``): a parameter of one component set from a value of another
+in its Initialization Mode (FMI 2.0 lets a master read the InitialUnknowns there), e.g. the seat's
+geometry from HeadNeck.fmu's initial posture. Their sources enter Initialization Mode first;
+their destinations' parameters are set while those are still Instantiated. The values taken
+are in ``stats["initial"]``.
+
 Master inputs (``Signal``): tabulated time series set on FMU inputs at every communication point
 (linear interpolation at t_n, held over the step), e.g. the NBDL T1 drive of HeadNeck.
 
@@ -87,12 +93,16 @@ class Signal:
 
 @dataclass
 class System:
+    """Components, their connections (outputs to inputs, every step), master inputs and initial
+    connections (``initial``: src.src_var read in src's Initialization Mode sets the parameter
+    dst.dst_var before dst is initialised)."""
     components: list[Component]
     connections: list[Connection]
     start: float = 0.0
     stop: float = 0.1
     step: float = 1e-3
     signals: list[Signal] = field(default_factory=list)
+    initial: list[Connection] = field(default_factory=list)
 
     def component(self, name: str) -> Component:
         for c in self.components:
@@ -259,11 +269,15 @@ class Master:
         names = [c.name for c in system.components]
         if len(set(names)) != len(names):
             raise MasterError(f"component names are not unique: {names}")
-        for c in system.connections:
+        for c in [*system.connections, *system.initial]:
             for comp in (c.src, c.dst):
                 if comp not in names:
                     raise MasterError(f"connection {c.src}.{c.src_var} -> {c.dst}.{c.dst_var}: no "
                                       f"component {comp!r}; components: {', '.join(names)}")
+        both = {c.src for c in system.initial} & {c.dst for c in system.initial}
+        if both:
+            raise MasterError(f"initial connections: {sorted(both)[0]} is both a source and a "
+                              "destination (chains of initial connections are not supported)")
         self.system, self.algorithm, self.loop = system, algorithm, loop
         self.iter_tol, self.max_iter = float(iter_tol), int(max_iter)
         self.record_inputs = record_inputs
@@ -273,13 +287,6 @@ class Master:
 
     # ---- setup
     def _instantiate(self, workdir: str, call_logger=None) -> None:
-        # HeadNeck.fmu bundles the headneck package but uses the host's when one is imported:
-        # import it first, so the FMU runs the installed library (and its numba cache) rather than
-        # a copy in a temporary folder that this run deletes.
-        try:
-            import headneck  # noqa: F401
-        except ImportError:  # pragma: no cover - a system without the HeadNeck FMU's library
-            pass
         sysm = self.system
         self.inst: dict[str, _Instance] = {}
         self._cb = None
@@ -299,6 +306,14 @@ class Master:
         for s in sysm.signals:
             if s.dst not in self.inst or s.dst_var not in self.inst[s.dst].in_names:
                 raise MasterError(f"signal -> {s.dst}.{s.dst_var}: no such input", s.dst, "connect")
+        for c in sysm.initial:
+            src, dst = self.inst[c.src].vars.get(c.src_var), self.inst[c.dst].vars.get(c.dst_var)
+            if src is None or src.type != "Real":
+                raise MasterError(f"initial connection {c.src}.{c.src_var} -> {c.dst}.{c.dst_var}: "
+                                  f"{c.src} has no Real variable {c.src_var!r}", c.src, "connect")
+            if dst is None or dst.causality != "parameter" or dst.type != "Real":
+                raise MasterError(f"initial connection {c.src}.{c.src_var} -> {c.dst}.{c.dst_var}: "
+                                  f"{c.dst} has no Real parameter {c.dst_var!r}", c.dst, "connect")
         # per destination: (vrs, [(src_inst, src_index)], delayed flags)
         self._wires: dict[str, list] = {n: [] for n in self.inst}
         for c in sysm.connections:
@@ -330,7 +345,9 @@ class Master:
             done.add(ready[0])
         return order
 
-    def _initialize(self) -> None:
+    def _enter_initialization(self) -> None:
+        """Instantiate, set up and parameterise every component and enter Initialization Mode,
+        the sources of initial connections first (see the module docstring)."""
         sysm = self.system
         for inst in self.inst.values():
             inst.call("fmi2Instantiate", None, inst.fmu.instantiate, False, self._cb, False)
@@ -340,8 +357,28 @@ class Master:
                       sysm.start, sysm.stop)
             for k, v in inst.comp.parameters.items():
                 inst.set_value(k, v, "fmi2SetReal")
-        for inst in self.inst.values():
+        first = [n for n in self.inst if any(c.src == n for c in sysm.initial)]
+        for name in first:
+            inst = self.inst[name]
             inst.call("fmi2EnterInitializationMode", sysm.start, inst.fmu.enterInitializationMode)
+        self.initial_taken: dict[str, float] = {}
+        for c in sysm.initial:
+            src = self.inst[c.src]
+            value = float(src.call("fmi2GetReal", sysm.start, src.fmu.getReal,
+                                   [src.vars[c.src_var].valueReference])[0])
+            if not math.isfinite(value):
+                raise MasterError(f"initial connection {c.src}.{c.src_var} -> {c.dst}.{c.dst_var}: "
+                                  f"{c.src}.{c.src_var} = {value!r} at initialization", c.src,
+                                  "fmi2GetReal", sysm.start)
+            self.inst[c.dst].set_value(c.dst_var, value, "fmi2SetReal")
+            self.initial_taken[f"{c.dst}.{c.dst_var}"] = value
+        for name, inst in self.inst.items():
+            if name not in first:
+                inst.call("fmi2EnterInitializationMode", sysm.start, inst.fmu.enterInitializationMode)
+
+    def _initialize(self) -> None:
+        sysm = self.system
+        self._enter_initialization()
         for name in self.order:
             self._set_inputs(self.inst[name], sysm.start, use_held=False)
         for inst in self.inst.values():
@@ -433,7 +470,8 @@ class Master:
         steps_done = max(0, len(rows) - 1)
         self.stats = {"wall_s": wall, "steps": steps_done, "algorithm": self.algorithm,
                       "loop": self.loop, "order": list(getattr(self, "order", [])),
-                      "do_step_s": dict(step_time), "iterations": iters_total}
+                      "do_step_s": dict(step_time), "iterations": iters_total,
+                      "initial": dict(getattr(self, "initial_taken", {}))}
         return Result(time, values, names, units, error=error, error_time=error_time,
                       stats=dict(self.stats))
 
@@ -523,6 +561,17 @@ class Master:
                 row += list(inst.last_inputs)
         return row
 
+    def initial_values(self) -> dict[str, float]:
+        """The values the system's initial connections take ("dst.dst_var" -> value): the
+        components are instantiated and initialised only as far as that needs, then freed."""
+        tmp = tempfile.mkdtemp(prefix="crashsim_", dir=self._workdir)
+        try:
+            self._instantiate(tmp)
+            self._enter_initialization()
+            return dict(self.initial_taken)
+        finally:
+            self._teardown(tmp)
+
     def _teardown(self, tmp: str) -> None:
         for inst in getattr(self, "inst", {}).values():
             if getattr(inst, "instantiated", False):
@@ -540,3 +589,17 @@ class Master:
 def run_system(system: System, algorithm: str = "gauss-seidel", loop: str = "delay",
                progress=None, **kw) -> Result:
     return Master(system, algorithm, loop, **kw).run(progress)
+
+
+def resolve_initial(system: System, workdir: str | None = None) -> System:
+    """``system`` with its initial connections replaced by the parameter values they take (for a
+    file format that cannot express them, SSP); parameters already given are kept."""
+    if not system.initial:
+        return system
+    import copy
+    values = Master(system, workdir=workdir).initial_values()
+    out = copy.deepcopy(system)
+    for c in out.initial:
+        out.component(c.dst).parameters.setdefault(c.dst_var, values[f"{c.dst}.{c.dst_var}"])
+    out.initial = []
+    return out

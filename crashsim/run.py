@@ -42,12 +42,12 @@ def run_scenario(sc: Scenario, out: Path, progress: bool = True, plots: bool = T
     from headneck.plotjobs import PlotWorkers
     with PlotWorkers(n=2 if plots else 0) as workers:
         t0 = _time.perf_counter()
-        r, hn_params = simulate(sc, progress, fmus)
+        r, _ = simulate(sc, progress, fmus)
         wall = _time.perf_counter() - t0
         out = Path(out)
 
         def figures(folder: Path):
-            workers.start(analysis.figure_jobs(r, _with_headneck(sc, hn_params), folder))
+            workers.start(analysis.figure_jobs(r, sc, folder))
             return workers.finish
 
         t_end = analysis.hr_contact_end(r)
@@ -57,6 +57,7 @@ def run_scenario(sc: Scenario, out: Path, progress: bool = True, plots: bool = T
             "step": sc.step, "master": sc.master, "loop": sc.loop,
             "steps": r.stats.get("steps"), "order": r.stats.get("order"), "wall_time_s": wall,
             "do_step_s": r.stats.get("do_step_s"), "hr_contact_end": t_end,
+            "initial_connections": r.stats.get("initial") or {},
         }
         s = write_report(r, analysis.REPORT, settings, out,
                          figures if plots and len(r.time) > 2 else None, nic_until=t_end)
@@ -72,10 +73,3 @@ def _header(s: dict) -> list[str]:
     return [f"{s['scenario']}: {s['description']}",
             f"  {s['layout']}, {s['duration'] * 1e3:g} ms, step {s['step']:g} s, {s['master']}"
             f" (loop {s['loop']}), {s['steps']} steps, {s['wall_time_s']:.2f} s wall"]
-
-
-def _with_headneck(sc: Scenario, params: dict) -> Scenario:
-    import copy
-    s2 = copy.copy(sc)
-    s2.headneck = dict(params)
-    return s2

@@ -45,7 +45,9 @@ Layouts:
     Sled -> Seat -> HeadNeck. Sled.ax_mean drives Seat.sled.ax; Seat.torso.ax/az/alpha drive
     HeadNeck's torso inputs; the head state (HeadNeck.head.x/z/theta/vx/vz/omega) goes back to
     the Seat, whose head-restraint force (Seat.impact.Fx/Fz) acts on HeadNeck's impact inputs at
-    the same head-frame point (HeadNeck impact.x/z = Seat hr.x/z).
+    the same head-frame point (HeadNeck impact.x/z = Seat hr.x/z). The seat's T3 and head
+    reference points (Seat head0.x/z, t3.x0/z0) are HeadNeck.fmu's initial head.x/z and
+    torso.x/z, read in its Initialization Mode (initial connections; a [seat] value wins).
 ``sled-torso``
     Sled -> HeadNeck: the sled acceleration drives T3 directly (a rigid seat), as the paper's
     Run 3 prescribes the torso deceleration.
@@ -352,14 +354,10 @@ def _torso_table(d: dict, path: str, base: Path) -> dict:
 
 
 # ----------------------------------------------------------------------------------------------
-def _initial_posture(headneck: dict) -> dict:
-    """Initial head CG and T3 CG of the HeadNeck parameter set (for the seat geometry)."""
-    from headneck import Simulator, compile_model, load_parameters
-    pf = headneck.get("parameter_file") or headneck.get("parameter_set") or None
-    sim = Simulator(compile_model(load_parameters(pf)))
-    d = dict(zip(sim.output_names, sim.outputs()))
-    return {"head0.x": float(d["head.x"]), "head0.z": float(d["head.z"]),
-            "t3.x0": float(d["torso.x"]), "t3.z0": float(d["torso.z"])}
+#: The seat's geometry taken from HeadNeck.fmu's initial posture (initial connections: its
+#: outputs read in Initialization Mode): Seat parameter <- HeadNeck output.
+POSTURE_LINKS = (("head0.x", "head.x"), ("head0.z", "head.z"), ("t3.x0", "torso.x"),
+                 ("t3.z0", "torso.z"))
 
 
 def torso_signals(sc: Scenario) -> list[Signal]:
@@ -399,11 +397,11 @@ def build_system(sc: Scenario, fmus: Path | None = None) -> System:
     hn = {k: v for k, v in sc.headneck.items()}
     comps, conns, signals = [], [], []
     sled = {k: v for k, v in sc.sled.items() if not k.startswith("_")}
+    initial = []
     if sc.layout == "sled-seat":
         seat = dict(sc.seat)
-        if hn.get("parameter_file") or hn.get("parameter_set"):
-            for k, v in _initial_posture(hn).items():
-                seat.setdefault(k, v)
+        initial = [Connection("HeadNeck", out, "Seat", par) for par, out in POSTURE_LINKS
+                   if par not in seat]
         if "hr.x" in seat and "impact.x" not in hn:
             hn["impact.x"] = seat["hr.x"]
         if "hr.z" in seat and "impact.z" not in hn:
@@ -423,7 +421,7 @@ def build_system(sc: Scenario, fmus: Path | None = None) -> System:
     else:
         comps = [Component("HeadNeck", path["headneck"], hn)]
         signals = torso_signals(sc)
-    return System(comps, conns, 0.0, sc.duration, sc.step, signals)
+    return System(comps, conns, 0.0, sc.duration, sc.step, signals, initial)
 
 
 def validate_parameters(sc: Scenario, system: System) -> None:

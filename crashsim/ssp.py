@@ -27,7 +27,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from .master import Component, Connection, System
+from .master import Component, Connection, System, resolve_initial
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -73,6 +73,7 @@ def write_ssp(system: System, path: str | Path, name: str = "crashsim", algorith
     if system.signals:
         raise SSPError(f"{path}: the system has master-side signals (layout torso-table), which "
                        "SSP 1.0 cannot express; export a sled-seat or sled-torso scenario")
+    system = resolve_initial(system)  # SSP 1.0 has no initial connections: their values, bound
     path = Path(path)
     comps_xml, sources = [], {}
     used_in = {(c.dst, c.dst_var) for c in system.connections}

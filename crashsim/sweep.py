@@ -111,7 +111,6 @@ def run_case(scenario: str, overrides: dict, fmus: str | None = None) -> dict:
     t0 = _time.perf_counter()
     row: dict[str, Any] = {"pid": os.getpid(), "error": ""}
     try:
-        import headneck  # noqa: F401 - the host's library for HeadNeck.fmu (see master)
         from . import analysis
         from .run import simulate
         sc = load_scenario(scenario, overrides)
@@ -131,9 +130,8 @@ def run_case(scenario: str, overrides: dict, fmus: str | None = None) -> dict:
     return row
 
 
-def _init_worker():  # imported once per worker process (numba cache, fmpy)
+def _init_worker():  # imported once per worker process (fmpy; HeadNeck.fmu loads its own library)
     import fmpy  # noqa: F401
-    import headneck  # noqa: F401
 
 
 def run_sweep(sweep: dict, out: Path, workers: int | None = None, dask_address: str | None = None,

@@ -1,7 +1,9 @@
 """Figures of a recorded run (adapter layer; used by the CLI and reusable by reports).
 
-Every function takes a :class:`~headneck.report.Result` and the :class:`~headneck.model.Model`
-it was run with and writes one PNG. Matplotlib is used through its object API with the Agg
+Every function takes a :class:`~headneck.report.Result` (and, for the element figure, the
+:class:`~headneck.model.Model` it was run with) and writes one PNG. :func:`plot_spine_poses`
+needs recorded signals only (the ``seg.<segment>.x/z/theta`` outputs), so that a harness that
+drives the model through its FMU draws the spine from the FMU's outputs. Matplotlib is used through its object API with the Agg
 canvas (no pyplot, no global backend switch), so importing this module changes nothing for
 the caller's own matplotlib use.
 
@@ -11,15 +13,17 @@ Geometry is drawn in the torso (T3) frame, x anterior to the right, z superior u
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
-from .model import Model
 from .report import Result
+
+if TYPE_CHECKING:  # the figures of recorded signals never load the model
+    from .model import Model
 
 G0 = 9.80665  # m/s² per g (standard gravity)
 
@@ -97,6 +101,49 @@ def spine_geometry(model: Model, y: np.ndarray, torso_frame: bool = True) -> dic
         ends = [to_torso_frame(model, y, *e) for e in ends]
     lines = np.stack([np.column_stack(ends[0]), np.column_stack(ends[1])], axis=1)
     return {"cg": np.column_stack(cg), "lines": lines}
+
+
+def segment_poses(result: Result) -> tuple[list[str], np.ndarray]:
+    """The segments (base first, in the record's order) and their poses, (rows, segments, 3):
+    CG x, z (m, global frame) and rotation (rad, flexion +), from the ``seg.<segment>.x/z/theta``
+    columns. Raises ValueError naming the columns when the record has none."""
+    segs = [n[4:-2] for n in result.names if n.startswith("seg.") and n.endswith(".x")]
+    if not segs:
+        raise ValueError("the record has no segment poses (outputs seg.<segment>.x/z/theta)")
+    poses = np.stack([np.column_stack([result[f"seg.{s}.{q}"] for q in ("x", "z", "theta")])
+                      for s in segs], axis=1)
+    return segs, poses
+
+
+def pose_geometry(poses: np.ndarray, k: int, torso_frame: bool = True) -> dict[str, np.ndarray]:
+    """Segment CGs (n, 2) and bones (n, 2, 2) at row ``k`` of ``poses`` (:func:`segment_poses`),
+    m.
+
+    Each segment is drawn as a rigid bone through its CG, from the midpoint towards the segment
+    below to the midpoint towards the one above, taken in the pose of row 0 (the base's lower
+    end mirrors its upper end; the head ends at its CG) and carried by the segment's pose at row
+    k: in the first row the bones join, later their gaps and overlaps show the joints'
+    deformation. ``torso_frame``: in the base (T3) frame, placed at the base's first position
+    (as :func:`to_torso_frame`), else in the global frame."""
+    P0, Pk = np.asarray(poses[0], float), np.asarray(poses[k], float)
+    d = np.diff(P0[:, :2], axis=0) / 2.0              # half-way to the next segment, global
+    lo = np.vstack([-d[:1], -d])                       # towards the segment below (base mirrored)
+    hi = np.vstack([d, np.zeros((1, 2))])              # towards the one above (none for the top)
+    ends = []
+    for v in (lo, hi):
+        rx, rz = _rotate(-P0[:, 2], v[:, 0], v[:, 1])  # into each segment's own frame
+        ox, oz = _rotate(Pk[:, 2], rx, rz)             # carried by its pose at row k
+        ends.append(np.column_stack([Pk[:, 0] + ox, Pk[:, 1] + oz]))
+    cg = Pk[:, :2].copy()
+    if torso_frame:
+        xb, zb, thb = Pk[0]
+
+        def to_base(p):
+            rx, rz = _rotate(-thb, p[:, 0] - xb, p[:, 1] - zb)
+            return np.column_stack([rx + P0[0, 0], rz + P0[0, 1]])
+
+        cg, ends = to_base(cg), [to_base(e) for e in ends]
+    return {"cg": cg, "bones": np.stack(ends, axis=1)}
 
 
 def spine_instants(result: Result, n: int = 4) -> list[int]:
@@ -210,4 +257,35 @@ def plot_spine(result: Result, model: Model, path: str | Path, indices: Sequence
     axs[0].set_ylabel("z superior (mm), torso (T3) frame")
     axs[0].legend(fontsize=7, loc="lower left")
     fig.suptitle(title or "deformed spine")
+    return save(fig, path)
+
+
+def plot_spine_poses(result: Result, path: str | Path, indices: Sequence[int] | None = None,
+                     title: str | None = None) -> Path:
+    """The deformed spine at a few instants (default: :func:`spine_instants`) from the recorded
+    segment poses alone (:func:`pose_geometry`: segment bones and CGs), one panel each, torso
+    (T3) frame, mm."""
+    segs, poses = segment_poses(result)
+    idx = list(spine_instants(result) if indices is None else indices)
+    geo = [pose_geometry(poses, i) for i in idx]
+    pts = np.concatenate([np.vstack([g["cg"], g["bones"].reshape(-1, 2)]) for g in geo]) * 1e3
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.05 * float(np.max(hi - lo)) + 1.0
+    fig = new_figure(2.7 * len(idx) + 1.0, 5.4, wspace=0.15)
+    axs = np.atleast_1d(fig.subplots(1, len(idx), sharex=True, sharey=True))
+    for ax, i, g in zip(axs, idx, geo):
+        ax.add_collection(LineCollection(g["bones"] * 1e3, colors="tab:gray", linewidths=4.0,
+                                         alpha=0.6, capstyle="butt", label="segments"))
+        cg = g["cg"] * 1e3
+        ax.plot(cg[:, 0], cg[:, 1], "-o", color="k", ms=3, lw=0.8, label="segment CGs")
+        ax.annotate(segs[-1], cg[-1], textcoords="offset points", xytext=(4, 4), fontsize=7)
+        ax.set_xlim(lo[0] - pad, hi[0] + pad)
+        ax.set_ylim(lo[1] - pad, hi[1] + pad)
+        ax.set_aspect("equal")
+        ax.set_title(f"t = {result.time[i] * 1e3:.1f} ms", fontsize=10)
+        ax.set_xlabel("x anterior (mm)")
+        ax.grid(True, lw=0.3)
+    axs[0].set_ylabel("z superior (mm), torso (T3) frame")
+    axs[0].legend(fontsize=7, loc="lower left")
+    fig.suptitle(title or "deformed spine (segment poses)")
     return save(fig, path)

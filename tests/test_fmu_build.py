@@ -119,13 +119,14 @@ def test_documentation_requirements_and_bundled_library(fmu):
         req = z.read("resources/requirements.txt").decode()
     for f in ("binaries/linux64/HeadNeck.so", "binaries/linux64/HeadNeck_pythonfmu.so",
               "resources/headneck_fmu.py", "resources/headneck_fmu_support/slave.py",
-              "resources/headneck_fmu_support/manifest.json", "resources/headneck/__init__.py",
-              "resources/headneck/simulator.py", "resources/headneck/data/reber1979.toml",
+              "resources/headneck_fmu_support/manifest.json", "resources/headneck_fmu_support/headneck/__init__.py",
+              "resources/headneck_fmu_support/headneck/simulator.py",
+              "resources/headneck_fmu_support/headneck/data/reber1979.toml",
               "resources/slavemodule.txt"):
         assert f in files, f
     # no bytecode; only the numba cache of the bundled headneck (compiled at build time)
     cached = [f for f in files if "__pycache__" in f]
-    assert cached and all(f.startswith("resources/headneck/__pycache__/") and
+    assert cached and all(f.startswith("resources/headneck_fmu_support/headneck/__pycache__/") and
                           f.endswith((".nbi", ".nbc")) for f in cached), cached
     for name in ("numpy", "scipy", "numba"):
         assert any(line.startswith(name) for line in req.splitlines()), name
@@ -140,5 +141,5 @@ def test_slave_module_names_are_unique(fmu):
         assert z.read("resources/slavemodule.txt").decode().strip() == "headneck_fmu"
         top = {n.split("/")[1] for n in z.namelist() if n.startswith("resources/") and n.count("/") >= 1}
     # nothing generic at the top of resources/ that another pythonfmu FMU could also ship
-    assert top <= {"headneck_fmu.py", "headneck_fmu_support", "headneck", "pythonfmu",
+    assert top <= {"headneck_fmu.py", "headneck_fmu_support", "pythonfmu",
                    "slavemodule.txt", "requirements.txt"}

@@ -109,7 +109,7 @@ def test_c_host_bare_environment_equals_library(fmu, c_host, tmp_path, fmu_tools
     assert r.returncode == 0, f"rc={r.returncode}\n{r.stderr[-3000:]}"
     assert f"{n} steps done" in r.stderr
     # it ran the headneck bundled in the FMU, with numpy from the build environment
-    assert f"headneck from {d}/resources/headneck" in r.stderr, r.stderr[-2000:]
+    assert f"headneck from {d}/resources/headneck_fmu_support/headneck" in r.stderr, r.stderr[-2000:]
     assert "error" not in r.stderr.lower().replace("logstatuserror", "")
     y = np.loadtxt(out)
     steps = [(t[k], hs[k], u[k]) for k in range(n)]

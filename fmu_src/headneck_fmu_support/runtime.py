@@ -5,7 +5,8 @@ Which Python the FMU uses:
 * In a Python host (fmpy, libcosimpy, PyFMI, ...) pythonfmu runs the slave in the host's own
   interpreter, so the host's environment must provide numpy, scipy and numba
   (``resources/requirements.txt``; ``pythonfmu deploy -f HeadNeck.fmu`` installs them). The
-  ``headneck`` package itself is bundled in ``resources/`` (unless the host already imported one).
+  ``headneck`` package itself is bundled in ``resources/headneck_fmu_support/headneck`` and
+  always used, whatever ``headneck`` the host has or imported.
 * In a C host (libcosim's C API, fmusim, a plain C program) the FMU's binary loads the libpython
   the FMU was built with and sets its home (see build/fmu_shim.c); this module then adds the
   site-packages of the environment the FMU was built in (recorded in ``manifest.json``), so numpy,
@@ -32,9 +33,12 @@ _REPORTERS: dict[str, object] = {}
 OK, WARNING, DISCARD, ERROR, FATAL = 0, 1, 2, 3, 4
 
 
-def load_manifest() -> dict:
-    """The build-time manifest (outputs, units, environment); {} when absent (at build time)."""
-    path = os.path.join(_HERE, MANIFEST_NAME)
+def load_manifest(resources: str | None = None) -> dict:
+    """The build-time manifest (outputs, units, environment, default parameter set) of the FMU
+    whose ``resources`` folder is given (default: this package's); {} when absent (at build
+    time)."""
+    here = os.path.join(resources, os.path.basename(_HERE)) if resources else _HERE
+    path = os.path.join(here, MANIFEST_NAME)
     try:
         with open(path, encoding="utf-8") as f:
             return json.load(f)

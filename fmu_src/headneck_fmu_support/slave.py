@@ -27,6 +27,11 @@ an unexpected exception (a bug)            fmi2Error naming it and the line: err
 Without the shim (a host that loads pythonfmu's binary directly) the same messages are logged,
 setters return fmi2OK and the next fmi2DoStep returns fmi2Discard.
 
+The model is the copy of the headneck library bundled in the FMU as
+``headneck_fmu_support.headneck`` (imported under that name only, so a host's own ``headneck`` is
+never used, nor replaced); the manifest of the FMU being instantiated (its ``resources/``) gives
+the outputs, the default ``parameter_set`` and the parameter files bundled at build time.
+
 Outputs have no direct feedthrough: they are evaluated at the end of each doStep from the state
 and the inputs held during that step, and stay unchanged until the next doStep (the model
 description declares ``dependencies=""``). At initialisation they are evaluated from the
@@ -63,12 +68,13 @@ _LIB: tuple | None = None
 
 
 def _library():
-    """The headneck API (imported lazily so that a broken install is reported, not fatal)."""
+    """The bundled headneck API (imported lazily so that a broken environment, e.g. no numba,
+    is reported, not fatal)."""
     global _LIB
     if _LIB is None:
-        from headneck import Simulator, compile_model, load_parameters
-        from headneck import params as hparams
-        from headneck.errors import HeadneckError, ParameterError, SimulationError
+        from .headneck import Simulator, compile_model, load_parameters
+        from .headneck import params as hparams
+        from .headneck.errors import HeadneckError, ParameterError, SimulationError
         _LIB = (Simulator, compile_model, load_parameters, hparams, HeadneckError, ParameterError,
                 SimulationError)
     return _LIB
@@ -95,6 +101,7 @@ class HeadNeckSlave(Fmi2Slave):
         self._report_fn = runtime.reporter(self.resources, self.__class__.__name__)
         self._fault_fn = runtime.fault_reporter(self.resources, self.__class__.__name__)
         _LIVE.add(self)
+        self._manifest = runtime.load_manifest(self.resources) or _MANIFEST
         self._mode = "instantiated"
         self._start_time = 0.0
         self._u = [0.0] * len(naming.INPUTS)
@@ -103,6 +110,7 @@ class HeadNeckSlave(Fmi2Slave):
             self._par[name] = 1.0
         self._gravity = False
         self._str = {k: d for k, (d, _) in naming.STRINGS.items()}
+        self._str.update(self._manifest.get("defaults", {}))
         self._sim = None
         self._sim_config: tuple = ()
         self._take = None
@@ -191,7 +199,7 @@ class HeadNeckSlave(Fmi2Slave):
                     description="Apply gravity (9.80665 m/s2 along -z) to the head and neck",
                     getter=lambda: self._gravity, setter=lambda v: None), "bool", "gravity")
 
-        names, units, descs = self._output_spec()
+        names, units, descs = self._output_spec(self._manifest)
         self.output_names = names
         self._vr_out: dict[int, int] = {}
         for j, (name, unit, desc) in enumerate(zip(names, units, descs)):
@@ -203,8 +211,8 @@ class HeadNeckSlave(Fmi2Slave):
         self._n_in = len(naming.INPUTS)
 
     @staticmethod
-    def _output_spec():
-        outs = _MANIFEST.get("outputs")
+    def _output_spec(manifest: dict):
+        outs = manifest.get("outputs")
         if outs:
             return (tuple(o["name"] for o in outs), tuple(o["unit"] for o in outs),
                     tuple(o["description"] for o in outs))
@@ -253,7 +261,12 @@ class HeadNeckSlave(Fmi2Slave):
             st = os.stat(path)
             file_key = (path, st.st_mtime_ns, st.st_size)
         else:
-            path, file_key = self._str["parameter_set"], self._str["parameter_set"]
+            path = file_key = self._str["parameter_set"]
+            bundled = self._manifest.get("bundled_sets", {}).get(path)
+            if bundled is not None:  # a parameter file bundled at build time (--parameters)
+                path = os.path.join(self.resources or os.path.dirname(os.path.dirname(__file__)),
+                                    *bundled.split("/"))
+                file_key = (path, "bundled")
         scales = tuple(self._par[n] for n, _, _ in naming.SCALES)
         key = (file_key, tuple(sorted(options.items())), scales)
         model = _MODEL_CACHE.get(key)
@@ -298,8 +311,8 @@ class HeadNeckSlave(Fmi2Slave):
                 missing = [n for n in self.output_names if n not in names
                            and not n.startswith(naming.OPTIONAL_OUTPUTS)]
                 if missing:
-                    return (f"the headneck library in use ({_library.__module__}) lacks outputs "
-                            f"{missing[:5]} that this FMU declares; the FMU and library differ")
+                    return (f"the parameter set lacks outputs {missing[:5]} that this FMU "
+                            "declares (its segments or sections differ from the built-in sets')")
                 # outputs of elements this set does not have (optional groups, drives) read 0
                 self._take = np.array([names.index(n) if n in names else len(names)
                                        for n in self.output_names])
@@ -315,8 +328,8 @@ class HeadNeckSlave(Fmi2Slave):
 
     def _evaluate(self, initial: bool = False) -> None:
         # After a step the simulator evaluates with the inputs held during the step; at
-        # initialisation with the current inputs (if the library lets us pass them).
-        if initial and self._outputs_take_u:
+        # initialisation with the current inputs.
+        if initial:
             self._pull_inputs()
             y = self._sim.outputs(u=np.array(self._u))
         else:
@@ -324,8 +337,6 @@ class HeadNeckSlave(Fmi2Slave):
         if self._take is not None:
             y = np.append(y, 0.0)[self._take]   # index len(y): an output this set lacks
         self._set_outputs(y)
-
-    _outputs_take_u = False  # set per process below, once the library is known
 
     def _ensure_initial(self) -> bool:
         """Build the simulator if needed and evaluate the initial outputs with the current
@@ -376,10 +387,11 @@ class HeadNeckSlave(Fmi2Slave):
 
     def _environment_summary(self) -> str:
         import sys
-        mods = {m: getattr(sys.modules.get(m), "__file__", "?") for m in ("headneck", "numpy", "numba")}
+        mods = {m: getattr(sys.modules.get(m), "__file__", "?")
+                for m in (f"{__package__}.headneck", "numpy", "numba")}
         return (f"HeadNeck ready: t0={_fmt(self._time)} s, substep={_fmt(self._par['substep'])} s, "
                 f"parameters={self._str['parameter_file'] or self._str['parameter_set']}; Python "
-                f"{sys.version.split()[0]}; " + "; ".join(f"{m} from {os.path.dirname(f)}" for m, f in mods.items()))
+                f"{sys.version.split()[0]}; " + "; ".join(f"{m.rsplit('.', 1)[-1]} from {os.path.dirname(f)}" for m, f in mods.items()))
 
     def terminate(self):
         self._set_mode("terminated")
@@ -641,17 +653,3 @@ def _report_static(status: int, msg: str) -> None:
         for inst in list(_LIVE):
             inst.log(msg, _STATUS.get(status, Fmi2Status.error))
             break
-
-
-def _probe_outputs_signature() -> None:
-    """Does Simulator.outputs accept the current inputs? (lets initial outputs use them)."""
-    try:
-        import inspect
-        Simulator = _library()[0]
-        params = inspect.signature(Simulator.outputs).parameters
-        HeadNeckSlave._outputs_take_u = "u" in params
-    except Exception:  # noqa: BLE001
-        HeadNeckSlave._outputs_take_u = False
-
-
-_probe_outputs_signature()
