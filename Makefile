@@ -43,7 +43,7 @@ fuzz: $(STAMP) fmu
 test-fast: $(STAMP)
 	$(PY) -c "import pathlib; h = pathlib.Path('headneck'); c = list(h.rglob('*.nb[ic]')); \
 	src = max(f.stat().st_mtime for f in h.rglob('*.py')); \
-	[f.unlink() for f in c if min(g.stat().st_mtime for g in c) < src]"
+	stale = bool(c) and min(g.stat().st_mtime for g in c) < src; [f.unlink() for f in c if stale]"
 	$(PY) -m pytest -q -m "not slow and not fmu and not fuzz"
 
 bench: $(STAMP) fmu

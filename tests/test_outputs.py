@@ -38,3 +38,19 @@ def test_evaluate_fills_exactly_the_named_slots(model, loaded_state, detail):
                     sim._scratch, sim._ydot, series, detail)
     np.testing.assert_array_equal(series[:, :len(names)], np.vstack([out[:len(names)]] * 2))
     assert np.all(np.isnan(series[:, len(names):]))
+
+
+def test_segment_poses_are_the_state(model, loaded_state):
+    """seg.<segment>.x/z/theta: every segment's CG (global) and rotation, in the state's order."""
+    y, u = loaded_state
+    sim = Simulator(model)
+    out = dict(zip(sim.output_names, sim.outputs(y=y, u=u)))
+    segs = model.segment_names
+    assert [n for n in sim.output_names if n.startswith("seg.")] == \
+        [f"seg.{s}.{q}" for s in segs for q in ("x", "z", "theta")]
+    for i, s in enumerate(segs):
+        assert (out[f"seg.{s}.x"], out[f"seg.{s}.z"], out[f"seg.{s}.theta"]) == tuple(y[3 * i:3 * i + 3])
+    assert out["seg.head.theta"] == out["head.theta"] != 0.0
+    assert out["seg.T1.x"] == out["t1.x"] and out["seg.T3.z"] == out["torso.z"]
+    units = dict(zip(sim.output_names, sim.output_units))
+    assert units["seg.C4.x"] == "m" and units["seg.C4.theta"] == "rad"
