@@ -185,7 +185,7 @@ def test_crashsim_runs_reports_and_draws_a_swapped_headneck_fmu(fmus, swapped, t
         segs = [n[4:-2] for n in outs if n.startswith("seg.") and n.endswith(".x")]
         cg = np.array([[y[ipk, outs.index(f"seg.{n}.x")], y[ipk, outs.index(f"seg.{n}.z")]]
                        for n in segs])
-        np.testing.assert_allclose(g["cg"], cg, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(g["cg"], cg, rtol=0, atol=1e-9)   # results.csv: 11 digits
         runs[key] = (s, col, values, poses)
     (sd, cd, vd, pd), (ss, cs, vs, ps) = runs["default"][:4], runs["swapped"][:4]
     # the heavier, higher head changes what the run reports

@@ -391,7 +391,9 @@ class HeadNeckSlave(Fmi2Slave):
                 for m in (f"{__package__}.headneck", "numpy", "numba")}
         return (f"HeadNeck ready: t0={_fmt(self._time)} s, substep={_fmt(self._par['substep'])} s, "
                 f"parameters={self._str['parameter_file'] or self._str['parameter_set']}; Python "
-                f"{sys.version.split()[0]}; " + "; ".join(f"{m.rsplit('.', 1)[-1]} from {os.path.dirname(f)}" for m, f in mods.items()))
+                f"{sys.version.split()[0]}; "
+                + "; ".join(f"{m.rsplit('.', 1)[-1]} from {os.path.dirname(f)}"
+                            for m, f in mods.items()))
 
     def terminate(self):
         self._set_mode("terminated")
