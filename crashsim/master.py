@@ -383,6 +383,7 @@ class Master:
             self._set_inputs(self.inst[name], sysm.start, use_held=False)
         for inst in self.inst.values():
             inst.call("fmi2ExitInitializationMode", sysm.start, inst.fmu.exitInitializationMode)
+            inst.initialized = True
         for name in self.order:
             self._set_inputs(self.inst[name], sysm.start, use_held=False)
             self.inst[name].read_outputs(sysm.start)
@@ -575,8 +576,9 @@ class Master:
     def _teardown(self, tmp: str) -> None:
         for inst in getattr(self, "inst", {}).values():
             if getattr(inst, "instantiated", False):
-                try:
-                    inst.fmu.terminate()
+                try:  # fmi2Terminate is not allowed before initialization ended (FMI 2.0)
+                    if getattr(inst, "initialized", False):
+                        inst.fmu.terminate()
                 except Exception:  # noqa: BLE001
                     pass
                 try:
