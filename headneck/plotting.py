@@ -227,27 +227,17 @@ def plot_head_kinematics(result: Result, model: Model, path: str | Path,
     return save(fig, path)
 
 
-def plot_spine(result: Result, model: Model, path: str | Path, indices: Sequence[int] | None = None,
-               title: str | None = None) -> Path:
-    """The deformed spine at a few instants (default: :func:`spine_instants`), one panel each:
-    segment CGs joined in order and every element line coloured by kind, torso (T3) frame, mm."""
-    idx = list(spine_instants(result) if indices is None else indices)
-    geo = [spine_geometry(model, result.states[i]) for i in idx]
-    pts = np.concatenate([np.vstack([g["cg"], g["lines"].reshape(-1, 2)]) for g in geo]) * 1e3
+def _spine_figure(result: Result, idx: list[int], pts: np.ndarray, draw, title: str,
+                  path: str | Path) -> Path:
+    """One panel per record index in ``idx`` with common limits around ``pts`` (m); ``draw(ax,
+    k)`` draws panel k's geometry (mm), the rest (limits, labels, legend) is shared."""
+    pts = pts * 1e3
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = 0.05 * float(np.max(hi - lo)) + 1.0
-    kinds = np.array(model.element_kinds)
-    width = 2.7 * len(idx) + 1.0
-    fig = new_figure(width, 5.4, wspace=0.15)
+    fig = new_figure(2.7 * len(idx) + 1.0, 5.4, wspace=0.15)
     axs = np.atleast_1d(fig.subplots(1, len(idx), sharex=True, sharey=True))
-    for ax, i, g in zip(axs, idx, geo):
-        lines = g["lines"] * 1e3
-        for kind in sorted(set(kinds)):
-            sel = kinds == kind
-            ax.add_collection(LineCollection(lines[sel], colors=KIND_COLOURS.get(kind, "k"),
-                                             linewidths=0.6, alpha=0.7, label=kind))
-        cg = g["cg"] * 1e3
-        ax.plot(cg[:, 0], cg[:, 1], "-o", color="k", ms=3, lw=1.0, label="segment CGs")
+    for k, (ax, i) in enumerate(zip(axs, idx)):
+        draw(ax, k)
         ax.set_xlim(lo[0] - pad, hi[0] + pad)
         ax.set_ylim(lo[1] - pad, hi[1] + pad)
         ax.set_aspect("equal")
@@ -256,8 +246,29 @@ def plot_spine(result: Result, model: Model, path: str | Path, indices: Sequence
         ax.grid(True, lw=0.3)
     axs[0].set_ylabel("z superior (mm), torso (T3) frame")
     axs[0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(title or "deformed spine")
+    fig.suptitle(title)
     return save(fig, path)
+
+
+def plot_spine(result: Result, model: Model, path: str | Path, indices: Sequence[int] | None = None,
+               title: str | None = None) -> Path:
+    """The deformed spine at a few instants (default: :func:`spine_instants`), one panel each:
+    segment CGs joined in order and every element line coloured by kind, torso (T3) frame, mm."""
+    idx = list(spine_instants(result) if indices is None else indices)
+    geo = [spine_geometry(model, result.states[i]) for i in idx]
+    kinds = np.array(model.element_kinds)
+
+    def draw(ax, k):
+        lines = geo[k]["lines"] * 1e3
+        for kind in sorted(set(kinds)):
+            sel = kinds == kind
+            ax.add_collection(LineCollection(lines[sel], colors=KIND_COLOURS.get(kind, "k"),
+                                             linewidths=0.6, alpha=0.7, label=kind))
+        cg = geo[k]["cg"] * 1e3
+        ax.plot(cg[:, 0], cg[:, 1], "-o", color="k", ms=3, lw=1.0, label="segment CGs")
+
+    pts = np.concatenate([np.vstack([g["cg"], g["lines"].reshape(-1, 2)]) for g in geo])
+    return _spine_figure(result, idx, pts, draw, title or "deformed spine", path)
 
 
 def plot_spine_poses(result: Result, path: str | Path, indices: Sequence[int] | None = None,
@@ -268,24 +279,14 @@ def plot_spine_poses(result: Result, path: str | Path, indices: Sequence[int] | 
     segs, poses = segment_poses(result)
     idx = list(spine_instants(result) if indices is None else indices)
     geo = [pose_geometry(poses, i) for i in idx]
-    pts = np.concatenate([np.vstack([g["cg"], g["bones"].reshape(-1, 2)]) for g in geo]) * 1e3
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    pad = 0.05 * float(np.max(hi - lo)) + 1.0
-    fig = new_figure(2.7 * len(idx) + 1.0, 5.4, wspace=0.15)
-    axs = np.atleast_1d(fig.subplots(1, len(idx), sharex=True, sharey=True))
-    for ax, i, g in zip(axs, idx, geo):
-        ax.add_collection(LineCollection(g["bones"] * 1e3, colors="tab:gray", linewidths=4.0,
-                                         alpha=0.6, capstyle="butt", label="segments"))
-        cg = g["cg"] * 1e3
+
+    def draw(ax, k):
+        ax.add_collection(LineCollection(geo[k]["bones"] * 1e3, colors="tab:gray",
+                                         linewidths=4.0, alpha=0.6, capstyle="butt",
+                                         label="segments"))
+        cg = geo[k]["cg"] * 1e3
         ax.plot(cg[:, 0], cg[:, 1], "-o", color="k", ms=3, lw=0.8, label="segment CGs")
         ax.annotate(segs[-1], cg[-1], textcoords="offset points", xytext=(4, 4), fontsize=7)
-        ax.set_xlim(lo[0] - pad, hi[0] + pad)
-        ax.set_ylim(lo[1] - pad, hi[1] + pad)
-        ax.set_aspect("equal")
-        ax.set_title(f"t = {result.time[i] * 1e3:.1f} ms", fontsize=10)
-        ax.set_xlabel("x anterior (mm)")
-        ax.grid(True, lw=0.3)
-    axs[0].set_ylabel("z superior (mm), torso (T3) frame")
-    axs[0].legend(fontsize=7, loc="lower left")
-    fig.suptitle(title or "deformed spine (segment poses)")
-    return save(fig, path)
+
+    pts = np.concatenate([np.vstack([g["cg"], g["bones"].reshape(-1, 2)]) for g in geo])
+    return _spine_figure(result, idx, pts, draw, title or "deformed spine (segment poses)", path)
