@@ -112,11 +112,26 @@ class System:
 
 
 # ----------------------------------------------------------------------------------------------
+_MD_CACHE: dict[tuple, Any] = {}
+
+
+def model_description(fmu: str):
+    """fmpy's model description of an FMU file, parsed once per file version in a process (the
+    scenario check, the master and the SSP writer all read it; read-only)."""
+    from fmpy import read_model_description
+    st = os.stat(fmu)
+    key = (os.path.abspath(fmu), st.st_mtime_ns, st.st_size)
+    md = _MD_CACHE.get(key)
+    if md is None:
+        md = _MD_CACHE[key] = read_model_description(fmu, validate=False)
+    return md
+
+
 class _Instance:
     """One instantiated FMU with its value references, feedthrough and recorded variables."""
 
     def __init__(self, comp: Component, workdir: str, call_logger=None):
-        from fmpy import extract, read_model_description
+        from fmpy import extract
         from fmpy.fmi2 import FMU2Slave
         self.name = comp.name
         self.comp = comp
@@ -125,7 +140,7 @@ class _Instance:
             raise MasterError(f"{comp.name}: FMU file {comp.fmu} not found (run `make fmu`)",
                               comp.name, "load")
         try:
-            self.md = read_model_description(comp.fmu, validate=False)
+            self.md = model_description(comp.fmu)
         except Exception as e:  # noqa: BLE001
             raise MasterError(f"{comp.name}: cannot read {comp.fmu}: {e}", comp.name, "load") from None
         if self.md.coSimulation is None:

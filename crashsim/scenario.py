@@ -68,7 +68,8 @@ from typing import Any
 
 import numpy as np
 
-from .master import ALGORITHMS, LOOP_MODES, Component, Connection, Signal, System
+from .master import (ALGORITHMS, LOOP_MODES, Component, Connection, Signal, System,
+                     model_description)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -426,13 +427,12 @@ def build_system(sc: Scenario, fmus: Path | None = None) -> System:
 
 def validate_parameters(sc: Scenario, system: System) -> None:
     """Check every parameter name against the FMU's model description (one line per error)."""
-    from fmpy import read_model_description
     section = {v: k for k, v in INSTANCE.items()}
     for comp in system.components:
         if not os.path.isfile(comp.fmu):
             raise ScenarioFileError(f"{sc.path}: FMU {comp.fmu} for {comp.name} not found "
                                     f"(build it with `make fmu`, or set [fmus])")
-        md = read_model_description(comp.fmu, validate=False)
+        md = model_description(comp.fmu)
         settable = {v.name for v in md.modelVariables if v.causality in ("parameter", "input")}
         for k in comp.parameters:
             if k not in settable:

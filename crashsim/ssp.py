@@ -27,7 +27,7 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from .master import Component, Connection, System, resolve_initial
+from .master import Component, Connection, System, model_description, resolve_initial
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -69,7 +69,6 @@ def _value_xml(typ: str, value: Any) -> str:
 def write_ssp(system: System, path: str | Path, name: str = "crashsim", algorithm: str = "jacobi",
               loop: str = "delay", scenario_text: str = "") -> Path:
     """Write ``system`` as an SSP 1.0 archive at ``path`` (FMUs copied into resources/)."""
-    from fmpy import read_model_description
     if system.signals:
         raise SSPError(f"{path}: the system has master-side signals (layout torso-table), which "
                        "SSP 1.0 cannot express; export a sled-seat or sled-torso scenario")
@@ -78,7 +77,7 @@ def write_ssp(system: System, path: str | Path, name: str = "crashsim", algorith
     comps_xml, sources = [], {}
     used_in = {(c.dst, c.dst_var) for c in system.connections}
     for comp in system.components:
-        md = read_model_description(comp.fmu, validate=False)
+        md = model_description(comp.fmu)
         fname = os.path.basename(comp.fmu)
         if fname in sources and sources[fname] != os.path.abspath(comp.fmu):
             fname = f"{comp.name}_{fname}"
