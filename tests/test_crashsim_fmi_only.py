@@ -201,13 +201,18 @@ def test_two_headneck_fmus_in_one_process_keep_their_own_parameters(fmus, swappe
     instance still takes its defaults and bundled files from its own resources."""
     from fmpy import simulate_fmu
     z = {}
-    for key, fmu in (("default", fmus / "HeadNeck.fmu"), ("swapped", swapped), ("again", fmus / "HeadNeck.fmu")):
-        r = simulate_fmu(str(fmu), stop_time=1e-3, output_interval=1e-3,
-                         output=["seg.head.z", "head.z"])
-        z[key] = float(r["seg.head.z"][0])
-    assert z == {"default": pytest.approx(0.238176, abs=1e-12),
-                 "swapped": pytest.approx(0.248176, abs=1e-12),
-                 "again": pytest.approx(0.238176, abs=1e-12)}
+    # simulate_fmu deletes each extraction after its run: later instances, which share the
+    # first one's modules, must still find their parameter sets (in their own resources)
+    for key, fmu, start in (("default", fmus / "HeadNeck.fmu", {}), ("swapped", swapped, {}),
+                            ("again", fmus / "HeadNeck.fmu", {}),
+                            ("active", swapped, {"parameter_set": "active"})):
+        r = simulate_fmu(str(fmu), stop_time=1e-3, output_interval=1e-3, start_values=start,
+                         output=["seg.head.z", "activation.flexors"])
+        z[key] = (float(r["seg.head.z"][0]), float(r["activation.flexors"][0]) > 0.0)
+    assert z == {"default": (pytest.approx(0.238176, abs=1e-12), False),
+                 "swapped": (pytest.approx(0.248176, abs=1e-12), False),
+                 "again": (pytest.approx(0.238176, abs=1e-12), False),
+                 "active": (pytest.approx(0.238176, abs=1e-12), True)}
 
 
 # ---- the spine from poses alone ---------------------------------------------------------------

@@ -39,6 +39,7 @@ initial state and the current inputs.
 """
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import traceback
@@ -261,12 +262,9 @@ class HeadNeckSlave(Fmi2Slave):
             st = os.stat(path)
             file_key = (path, st.st_mtime_ns, st.st_size)
         else:
-            path = file_key = self._str["parameter_set"]
-            bundled = self._manifest.get("bundled_sets", {}).get(path)
-            if bundled is not None:  # a parameter file bundled at build time (--parameters)
-                path = os.path.join(self.resources or os.path.dirname(os.path.dirname(__file__)),
-                                    *bundled.split("/"))
-                file_key = (path, "bundled")
+            path = self._set_file(self._str["parameter_set"], ParameterError)
+            with open(path, "rb") as f:
+                file_key = ("set", hashlib.sha1(f.read()).hexdigest())
         scales = tuple(self._par[n] for n, _, _ in naming.SCALES)
         key = (file_key, tuple(sorted(options.items())), scales)
         model = _MODEL_CACHE.get(key)
@@ -290,6 +288,26 @@ class HeadNeckSlave(Fmi2Slave):
                 _MODEL_CACHE.clear()
             _MODEL_CACHE[key] = model
         return model
+
+    def _sets(self) -> dict[str, str]:
+        """The parameter sets of this FMU by name -> file in its own ``resources/``: the bundled
+        library's built-in sets and those bundled with ``--parameters``. Resolved here, not by
+        the library: pythonfmu keeps the modules of the first extraction of this FMU in a
+        process, which a host may already have deleted (fmpy's simulate_fmu does)."""
+        res = self.resources or os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        data = os.path.join(res, "headneck_fmu_support", "headneck", "data")
+        sets = {f[:-5]: os.path.join(data, f) for f in sorted(os.listdir(data))
+                if f.endswith(".toml")} if os.path.isdir(data) else {}
+        for name, rel in self._manifest.get("bundled_sets", {}).items():
+            sets[name] = os.path.join(res, *rel.split("/"))
+        return sets
+
+    def _set_file(self, name: str, error) -> str:
+        sets = self._sets()
+        if name not in sets:
+            raise error(f"parameter_set {name!r}: no such set in this FMU; valid: "
+                        f"{', '.join(sets) or 'none (resources/ incomplete)'}")
+        return sets[name]
 
     def _build(self):
         """Create the Simulator for the current parameters; returns an error message or None."""
