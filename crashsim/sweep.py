@@ -139,7 +139,6 @@ def run_case(scenario: str, overrides: dict, fmus: str | None = None, reuse: boo
     c0 = _time.process_time()
     row: dict[str, Any] = {"pid": os.getpid(), "error": ""}
     try:
-        import headneck  # noqa: F401 - the host's library for HeadNeck.fmu (see master)
         from . import analysis
         from .run import simulate
         sc = load_scenario(scenario, overrides)
@@ -161,9 +160,8 @@ def run_case(scenario: str, overrides: dict, fmus: str | None = None, reuse: boo
     return row
 
 
-def _init_worker(fmus: str | None = None):  # once per worker process: imports, FMUs extracted
-    import fmpy  # noqa: F401
-    import headneck  # noqa: F401
+def _init_worker(fmus: str | None = None):  # once per worker process: fmpy, FMUs extracted
+    import fmpy  # noqa: F401  (HeadNeck.fmu loads its own bundled library)
     try:
         _extracted(fmus)
     except Exception:  # noqa: BLE001 - reported by the first case that needs them
