@@ -28,10 +28,14 @@ def rear_ssp(fmus, tmp_path_factory):
     return ssp.write_ssp(sc.system(fmus), path, name=sc.name, algorithm="jacobi"), sc
 
 
-def test_ssp_round_trip(rear_ssp):
+def test_ssp_round_trip(rear_ssp, fmus):
     from crashsim import ssp
+    from crashsim.master import resolve_initial
     path, sc = rear_ssp
-    system = sc.system()
+    raw = sc.system(fmus)
+    assert raw.initial  # the seat's posture comes from HeadNeck's initialization ...
+    system = resolve_initial(raw)  # ... and SSP 1.0 stores it as the values it takes
+    assert {c.dst_var for c in raw.initial} <= set(system.component("Seat").parameters)
     back, settings = ssp.read_ssp(path)
     assert [c.name for c in back.components] == [c.name for c in system.components]
     for a, b in zip(system.components, back.components):

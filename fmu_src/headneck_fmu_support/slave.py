@@ -265,13 +265,12 @@ class HeadNeckSlave(Fmi2Slave):
             # keyed by content: the same file in another folder (a copy beside another FMU
             # extraction, a sweep case's temporary folder) reuses the compiled model; an edited
             # file does not
-            import hashlib
             with open(path, "rb") as fh:
-                file_key = ("sha256", hashlib.sha256(fh.read()).hexdigest())
+                file_key = hashlib.sha256(fh.read()).hexdigest()
         else:
             path = self._set_file(self._str["parameter_set"], ParameterError)
-            with open(path, "rb") as f:
-                file_key = ("set", hashlib.sha1(f.read()).hexdigest())
+            with open(path, "rb") as fh:
+                file_key = hashlib.sha256(fh.read()).hexdigest()
         scales = tuple(self._par[n] for n, _, _ in naming.SCALES)
         key = (file_key, tuple(sorted(options.items())), scales)
         model = _MODEL_CACHE.get(key)
