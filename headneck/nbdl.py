@@ -74,6 +74,7 @@ DEFAULT_DATA_DIR: Path = Path(__file__).resolve().parent / "data" / "nbdl-15g-fr
 #: Default filter classes of the torso drive (SAE J211-1 CFC, Hz); see the module docstring.
 DEFAULT_CFC: float = 60.0
 DEFAULT_ROT_CFC: float = 60.0
+DEFAULT_Z_CFC: float = 20.0   # T1 z channel: against the T1 mount's jolt (docs/validation.md section 2)
 
 #: CSV column -> (NBDLSubject field, factor to SI).
 COLUMNS: dict[str, tuple[str, float]] = {
@@ -179,6 +180,7 @@ def torso_inputs(
     cfc: float = DEFAULT_CFC,
     rot_cfc: float = DEFAULT_ROT_CFC,
     t1_z: str = DEFAULT_T1_Z,
+    z_cfc: float = DEFAULT_Z_CFC,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The torso drive of a subject: (time (n,) s, u (n, 5)) in the model's global frame.
 
@@ -189,6 +191,8 @@ def torso_inputs(
     "acceleration" (the T1 z accelerometer, with its spikes near 100 ms) or "displacement" (the
     t1_z displacement channel, CFC-filtered and differentiated twice: sled-relative, and the sled
     does not move vertically). T1 x has only the accelerometer: t1_x is sled-relative.
+    z_cfc: the CFC class (Hz) of the T1 z channel alone, against the jolt of the T1 mount near
+    100 ms that the head does not feel (docs/validation.md section 2).
     """
     if t1_z not in T1_Z_SOURCES:
         raise ValueError(f"t1_z must be one of {T1_Z_SOURCES}, got {t1_z!r}")
@@ -197,9 +201,9 @@ def torso_inputs(
     u = np.zeros((subj.time.size, 5))
     u[:, 0] = cfc_filter(subj.t1_ax, dt, cfc)  # SAE J211-1 CFC filter of T1 x acceleration
     if t1_z == "acceleration":
-        u[:, 1] = cfc_filter(subj.t1_az, dt, cfc)  # SAE J211-1 CFC filter of T1 z acceleration
-    else:                                          # d²z/dt² of the filtered displacement
-        u[:, 1] = differentiate(differentiate(cfc_filter(subj.t1_z, dt, cfc), dt), dt)
+        u[:, 1] = cfc_filter(subj.t1_az, dt, z_cfc)  # SAE J211-1 CFC filter of T1 z acceleration
+    else:                                         # d²z/dt² of the filtered displacement
+        u[:, 1] = differentiate(differentiate(cfc_filter(subj.t1_z, dt, z_cfc), dt), dt)
     rot = cfc_filter(subj.t1_rot, dt, rot_cfc)  # SAE J211-1 CFC filter of T1 rotation
     u[:, 2] = differentiate(differentiate(rot, dt), dt)  # α = d²θ/dt², central differences
     return subj.time.copy(), u

@@ -279,13 +279,15 @@ def nbdl_15g(
     duration: float | None = None,
     t1_z: str = nbdl.DEFAULT_T1_Z,
     gravity: bool = True,
+    z_cfc: float = nbdl.DEFAULT_Z_CFC,
 ) -> Scenario:
     """NBDL 15 g frontal sled run of one subject: its T1 channels (nbdl.torso_inputs) drive the
     model's T1, with T2 and T3 riding rigidly with it, under gravity (1 g acts on a volunteer)."""
     name = f"{NBDL_PREFIX}{subject}"
     subj = nbdl.load_subject(subject, data_dir)
+    _positive(name, z_cfc=z_cfc)
     try:
-        time, u = nbdl.torso_inputs(subj, cfc=cfc, rot_cfc=rot_cfc, t1_z=t1_z)
+        time, u = nbdl.torso_inputs(subj, cfc=cfc, rot_cfc=rot_cfc, t1_z=t1_z, z_cfc=z_cfc)
     except ValueError as exc:
         raise ScenarioError(f"scenario {name!r}: {exc}") from None
     run = subj.duration if duration is None else duration
@@ -294,7 +296,7 @@ def nbdl_15g(
         name=name,
         description=(
             f"NBDL 15 g frontal volunteer sled run, subject {subj.subject} (Ewing & Thomas 1972): "
-            f"T1 x acceleration, T1 z from its {t1_z} channel (CFC {cfc:g}) and T1 angular "
+            f"T1 x acceleration (CFC {cfc:g}), T1 z from its {t1_z} channel (CFC {z_cfc:g}) and T1 angular "
             f"acceleration (CFC {rot_cfc:g}) drive T1 (T2, T3 rigid with it)"
             + (", gravity on" if gravity else "")
         ),
@@ -302,7 +304,7 @@ def nbdl_15g(
         base="prescribed",
         impact_point=(0.0, 0.0),
         inputs=SampledInputs(time, u),
-        params=dict(cfc=cfc, rot_cfc=rot_cfc, duration=run, t1_z=t1_z, gravity=gravity),
+        params=dict(cfc=cfc, rot_cfc=rot_cfc, duration=run, t1_z=t1_z, gravity=gravity, z_cfc=z_cfc),
         reference=subj,
         rigid_base="T1",
         gravity=bool(gravity),
@@ -317,7 +319,7 @@ BUILTINS: dict[str, Callable[..., Scenario]] = {
 }
 
 #: Parameters of the NBDL scenarios (besides the subject and data folder).
-NBDL_PARAMS: tuple[str, ...] = ("cfc", "rot_cfc", "duration", "t1_z", "gravity")
+NBDL_PARAMS: tuple[str, ...] = ("cfc", "rot_cfc", "duration", "t1_z", "gravity", "z_cfc")
 
 
 # --------------------------------------------------------------------------------------------

@@ -146,7 +146,7 @@ def test_nbdl_scenario_fields() -> None:
     assert s.duration == pytest.approx(0.299)
     assert isinstance(s.reference, nbdl.NBDLSubject) and s.reference.subject == "1635"
     assert s.params == {"cfc": 60.0, "rot_cfc": 60.0, "duration": pytest.approx(0.299),
-                        "t1_z": "displacement", "gravity": True}
+                        "t1_z": "displacement", "gravity": True, "z_cfc": 20.0}
     assert s.rigid_base == "T1" and s.gravity
     np.testing.assert_array_equal(s.inputs(np.array([0.1, 0.2]))[:, 3:], 0.0)
 
@@ -193,11 +193,18 @@ def test_load_subject_si_units() -> None:
     assert nbdl.load_subject(1635).subject == nbdl.load_subject("subject-1635").subject == "1635"
 
 
-def test_torso_inputs_cfc_parameter() -> None:
-    s60 = get_scenario("nbdl-15g-1635")
-    s20 = get_scenario("nbdl-15g-1635", cfc=20.0)
+def test_torso_inputs_cfc_parameters() -> None:
+    # z_cfc filters the T1 z channel alone (its jolt near 100 ms), cfc the x channel
     t = np.linspace(0.09, 0.11, 41)
-    assert np.max(np.abs(s20.inputs(t)[:, 1])) < 0.5 * np.max(np.abs(s60.inputs(t)[:, 1]))
+    s60 = get_scenario("nbdl-15g-1635", z_cfc=60.0).inputs(t)
+    s20 = get_scenario("nbdl-15g-1635").inputs(t)
+    assert np.max(np.abs(s20[:, 1])) < 0.5 * np.max(np.abs(s60[:, 1]))
+    np.testing.assert_array_equal(s20[:, [0, 2]], s60[:, [0, 2]])
+    x20 = get_scenario("nbdl-15g-1635", cfc=20.0).inputs(t)
+    np.testing.assert_array_equal(x20[:, 1], s20[:, 1])
+    assert not np.allclose(x20[:, 0], s20[:, 0])
+    with pytest.raises(ScenarioError, match="z_cfc"):
+        get_scenario("nbdl-15g-1635", z_cfc=0.0)
 
 
 # ---------------------------------------------------------------------------------------------

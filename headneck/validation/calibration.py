@@ -21,9 +21,9 @@ from .targets import DEG
 
 #: The grid: reflex delay (s, range 25-100 ms), flexor and extensor levels (0-1).
 GRID: dict[str, tuple[float, ...]] = {
-    "delay": (0.030, 0.045, 0.060),
-    "level.flexors": (0.3, 0.6, 1.0),
-    "level.extensors": (0.3, 0.6, 1.0),
+    "delay": (0.025, 0.035, 0.045),
+    "level.flexors": (0.6, 1.0),
+    "level.extensors": (0.6, 0.8, 1.0),
 }
 
 

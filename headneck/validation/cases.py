@@ -12,12 +12,13 @@ import numpy as np
 from .. import tissue
 from ..dynamics import G0, Options, make_scratch, rhs
 from ..energy import elastic_energy, kinetic_energy, spring_parts
+from ..filters import cfc_filter
 from ..laws import LAW_DAMPER, LAW_HILL, LAW_MUSCLE
 from ..model import Model
 from ..reference import solve_reference
 from ..scenarios import Scenario
 from ..simulator import Result, Simulator, pad_inputs, simulate
-from .targets import CONVERGENCE_OUTPUTS, CONVERGENCE_STEPS, DEG, NBDL_QUANTITIES, NRMS_WINDOW, RECORD_DT, REFERENCE_DURATION, TARGET_ARES_REL, TARGET_ROT_REL, TARGET_ROT_TIME
+from .targets import COMPARE_ACCEL_CFC, CONVERGENCE_OUTPUTS, CONVERGENCE_STEPS, DEG, NBDL_QUANTITIES, NRMS_WINDOW, RECORD_DT, REFERENCE_DURATION, TARGET_ARES_REL, TARGET_ROT_REL, TARGET_ROT_TIME
 from .metrics import nrms
 
 
@@ -62,7 +63,8 @@ def nbdl_traces(result: Result, subject) -> dict[str, tuple[np.ndarray, np.ndarr
 
     - rot: model head_t1.theta from its value at t = 0 (the settled start) vs the subject's
       head_rot − t1_rot;
-    - ares: model head.a_res vs the subject's sqrt(head_ax² + head_az²) (a magnitude);
+    - ares: the resultant of the model's head.ax and head.az, each CFC-filtered at
+      COMPARE_ACCEL_CFC as the subject channels are, vs the subject's sqrt(head_ax² + head_az²);
     - x, z: head CG displacement relative to T1, both in the sled (global) axes: model
       (head − head(0)) − (T1 − T1(0)), subject head − t1 (its channels are sled-relative).
     """
@@ -70,10 +72,13 @@ def nbdl_traces(result: Result, subject) -> dict[str, tuple[np.ndarray, np.ndarr
     ts = np.asarray(subject.time)
     rel = {c: (result[f"head.{c}"] - result[f"head.{c}"][0]) - (result[f"t1.{c}"] - result[f"t1.{c}"][0])
            for c in ("x", "z")}
+    dt = float(t[1] - t[0])
+    ares = np.hypot(cfc_filter(result["head.ax"], dt, COMPARE_ACCEL_CFC),  # SAE J211-1 CFC
+                    cfc_filter(result["head.az"], dt, COMPARE_ACCEL_CFC))
     return {
         "rot": (t, result["head_t1.theta"] - result["head_t1.theta"][0], ts,
                 np.asarray(subject.head_rot) - np.asarray(subject.t1_rot)),
-        "ares": (t, result["head.a_res"], ts, np.hypot(subject.head_ax, subject.head_az)),
+        "ares": (t, ares, ts, np.hypot(subject.head_ax, subject.head_az)),
         "x": (t, rel["x"], ts, np.asarray(subject.head_x) - np.asarray(subject.t1_x)),
         "z": (t, rel["z"], ts, np.asarray(subject.head_z) - np.asarray(subject.t1_z)),
     }

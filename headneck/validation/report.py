@@ -12,7 +12,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .. import __version__, tissue
+from .. import __version__, nbdl, tissue
 from ..model import Model, compile_model
 from ..outputs import OUTPUT_PATTERNS, output_pattern
 from ..params import load_parameters
@@ -188,16 +188,30 @@ def _section_nbdl(R: "_Report", figs: Path, model: Model, sets: Sequence[str], s
     R.fig(plotting.plot_spine(r0.result, models[sets[0]], figs / f"nbdl_{r0.subject}_spine.png",
                               title=f"NBDL {r0.subject}, {sets[0]}: deformed spine (torso frame)"),
           f"NBDL {r0.subject} spine")
-    R.w("### The T1 z input: accelerometer or displacement channel", "",
-        "The subject files' T1 z accelerometer has spikes of ±60-100 g near 100 ms that its own "
-        "displacement channel does not show (docs/model.md section 11). The default drive takes "
-        "T1 z from the displacement channel differentiated twice; the accelerometer alternative, "
-        f"with `{sets[0]}`:", "")
-    alt = vol.run_subjects(models[sets[0]], subjects, data_dir, iso=False, t1_z="acceleration")
-    R.table(["subject", "T1 z from", "rotation peak (deg)", "acceleration peak (g)"],
-            [[a.subject, src, f"{b.comparison.quantities['rot'].model_peak:.0f}",
-              f"{b.comparison.quantities['ares'].model_peak:.0f}"]
-             for a, bb in zip(runs[sets[0]], alt) for src, b in (("displacement", a), ("accelerometer", bb))])
+    R.w("### The T1 z input: channel and filter", "",
+        "Near 100 ms the T1 z channels of the subject files jump: the accelerometer swings "
+        "±40-100 g within 10 ms, and the displacement channel, whose double integral it is (they "
+        "agree to the millimetre over 0-300 ms), rises 10-18 mm in 12 ms (1635, 1637, 1644). The "
+        "subjects' head accelerometers show nothing of it (head z acceleration stays within "
+        "-15 … +6 g and smooth), and a 4.5 kg head on a 10 cm column cannot stay still while its "
+        "base jolts that far that fast: the jolt is the T1 mount's, not the spine's. The default "
+        f"drive therefore takes T1 z from the displacement channel with its own filter, CFC "
+        f"{nbdl.DEFAULT_Z_CFC:g} (`z_cfc`), differentiated twice; T1 x and the rotation keep CFC "
+        f"{nbdl.DEFAULT_CFC:g}. The model's response to each choice, with `{sets[0]}`:", "")
+    choices = (("displacement, CFC %g (default)" % nbdl.DEFAULT_Z_CFC, None),
+               ("displacement, CFC %g" % nbdl.DEFAULT_CFC, dict(z_cfc=nbdl.DEFAULT_CFC)),
+               ("accelerometer, CFC %g" % nbdl.DEFAULT_CFC, dict(t1_z="acceleration", z_cfc=nbdl.DEFAULT_CFC)))
+    alts = [runs[sets[0]] if kw is None else
+            vol.run_subjects(models[sets[0]], subjects, data_dir, iso=False, **kw) for _, kw in choices]
+    rows = []
+    for i, sid in enumerate(subjects):
+        for (label, _), alt in zip(choices, alts):
+            q = alt[i].comparison.quantities
+            rows.append([sid, label, f"{q['rot'].model_peak:.0f} / {q['rot'].subject_peak:.0f}",
+                         f"{q['ares'].model_peak:.0f} / {q['ares'].subject_peak:.0f}",
+                         f"{alt[i].rebound()[0]:.0f}"])
+    R.table(["subject", "T1 z from", "rotation peak, model / subject (deg)",
+             "acceleration peak, model / subject (g)", "least rotation 150-300 ms (deg)"], rows)
     R.w("### Why the model misses", "",
         f"*This section is hand-written: it is `{NOTES_FILE}`, included verbatim.*", "")
     npath = Path(notes) if notes is not None else notes_path(out)

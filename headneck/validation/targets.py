@@ -4,10 +4,6 @@ from __future__ import annotations
 
 import math
 
-
-
-
-
 from ..dynamics import G0
 
 DEG = 180.0 / math.pi            # deg per rad
@@ -23,6 +19,10 @@ NRMS_WINDOW: tuple[float, float] = (0.0, 0.250)
 TARGET_ROT_REL: float = 0.15
 TARGET_ROT_TIME: float = 0.015
 TARGET_ARES_REL: float = 0.25
+#: SAE J211-1 class (Hz) of the model's head accelerations before they are compared with the
+#: subjects': the subject files carry nothing above it (CFC 60 changes their resultant by
+#: 0.1-0.3 g RMS), so both signals get the same filter (ISO/TS 18571 compares like with like).
+COMPARE_ACCEL_CFC: float = 60.0
 #: RK4 steps of the convergence study, s, and the span of the adaptive reference, s.
 CONVERGENCE_STEPS: tuple[float, ...] = (1.0, 0.5, 0.25)   # × the parameter set's step
 REFERENCE_DURATION: float = 0.1

@@ -19,6 +19,18 @@ REBOUND_WINDOW = (0.150, 0.300)   # s: after the peak, to the end of the records
 REBOUND_MARGIN = 5.0              # deg below the lowest subject's extension that still counts
 
 
+def rom_ratios(result, prefix: str = "") -> dict[str, float]:
+    """Per level: the largest |angle| over a run (from its start; output ``<prefix>angle.<level>``)
+    over ROM_FACTOR x the level's published flexion-extension arc (targets.ROM); > 1 is outside."""
+    out = {}
+    for lv, (arc, _, _) in ROM.items():
+        key = f"{prefix}angle.{lv}"
+        if key in result.names:
+            a = result[key] - result[key][0]
+            out[lv] = float(np.max(np.abs(a)) * DEG / (ROM_FACTOR * arc))
+    return out
+
+
 @dataclass
 class SubjectRun:
     """One subject run with one parameter set."""
@@ -30,13 +42,7 @@ class SubjectRun:
 
     def rom_excess(self) -> dict[str, float]:
         """Largest |angle| per level over the run divided by ROM_FACTOR x the published arc."""
-        out = {}
-        for lv, (arc, _, _) in ROM.items():
-            key = f"angle.{lv}"
-            if key in self.result.names:
-                a = self.result[key] - self.result[key][0]
-                out[lv] = float(np.max(np.abs(a)) * DEG / (ROM_FACTOR * arc))
-        return out
+        return rom_ratios(self.result)
 
     def rebound(self) -> tuple[float, float]:
         """Least head rotation relative to T1 (deg) in the rebound window: model, subject."""
