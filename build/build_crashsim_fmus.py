@@ -42,8 +42,10 @@ MODELS = {"Sled": "sled_fmu.py", "Seat": "seat_fmu.py"}
 SUPPORT = FMU_SRC / "crashsim_fmu_support.py"  # shared by both slaves, bundled in both FMUs
 
 _COMMON = (
-    ("fmi2ExitInitializationMode", "an invalid parameter (names it; a table file that cannot be "
-     "read names the file and row)", "fmi2Error", "error (sticky)"),
+    ("fmi2ExitInitializationMode", "an invalid parameter (names it; a table file that is "
+     "missing, a folder, larger than 16 MiB, not UTF-8 or not a CSV table of numbers names the "
+     "file and line; Sled: parameters whose pulse velocity or displacement overflow)",
+     "fmi2Error", "error (sticky)"),
     ("fmi2SetReal, fmi2SetInteger, fmi2SetString", "a fixed parameter after initialization",
      "fmi2Error", "unchanged"),
     ("fmi2SetReal", "a NaN or infinite input (Seat; names the variable); a NaN parameter is "
@@ -51,7 +53,8 @@ _COMMON = (
     ("fmi2Get*/fmi2Set*", "a value reference that does not exist, is of another type, or an "
      "output set", "fmi2Error", "unchanged"),
     ("fmi2DoStep", "communicationStepSize &le; 0 or not finite; currentCommunicationPoint is not "
-     "the FMU's time", "fmi2Error", "unchanged"),
+     "the FMU's time; their sum is not a finite time; Sled: an output that would not be finite",
+     "fmi2Error", "unchanged"),
     ("fmi2SetFMUstate", "a state that is not this FMU's (or cannot be restored)", "fmi2Error",
      "unchanged (error if half restored)"),
 )

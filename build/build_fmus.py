@@ -489,6 +489,10 @@ SHIM_ERRORS = (
     ("fmi2GetStatus, fmi2GetRealStatus, fmi2GetIntegerStatus, fmi2GetBooleanStatus, "
      "fmi2GetStringStatus", "a status kind other than fmi2DoStepStatus, fmi2LastSuccessfulTime and "
      "fmi2Terminated (not available)", "fmi2Discard", "unchanged"),
+    ("fmi2GetReal", "an output that is NaN or infinite (inputs or parameters finite but outside "
+     "the model's range, a state restored from forged bytes): outputs are never reported with "
+     "fmi2OK unless finite; the message names the output and the time", "fmi2Error",
+     "unchanged (change the inputs, restore a state or fmi2Reset)"),
     ("any call into the slave", "an unexpected exception in the slave (a bug: the message names "
      "the exception and the source line)", "fmi2Error", "error"),
     ("any call into the slave", "an exception that escapes to pythonfmu (never by design)",
@@ -506,12 +510,13 @@ HEADNECK_ERRORS = (
      "fmi2Error", "unchanged"),
     ("fmi2SetupExperiment", "startTime not finite", "fmi2Error", "unchanged"),
     ("fmi2GetReal (initializationMode), fmi2ExitInitializationMode", "the model cannot be built: "
-     "parameter_file missing, unreadable or invalid (names the file, element and field), a scale "
+     "parameter_file missing, a folder, larger than 16 MiB, unreadable or invalid (names the file, "
+     "element and field), a scale "
      "factor the parameter set rejects", "fmi2Error", "error (sticky: no later call uses the "
      "model, outputs are never reported as valid)"),
     ("fmi2GetReal", "outputs requested in the error state", "fmi2Error", "error"),
     ("fmi2DoStep", "communicationStepSize &le; 0 or not finite; currentCommunicationPoint is not "
-     "the FMU's time", "fmi2Error", "unchanged"),
+     "the FMU's time; their sum is not a finite time", "fmi2Error", "unchanged"),
     ("fmi2DoStep", f"more than {MAX_SUBSTEPS:,} substeps in one step "
      "(communicationStepSize / substep): step in smaller communication steps",
      "fmi2Error", "unchanged"),

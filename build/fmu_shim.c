@@ -600,7 +600,7 @@ static void printable(char *out, size_t max_out, const char *in)
 }
 
 /* ---- variable names (for messages): read lazily from ../modelDescription.xml -------------- */
-typedef struct { unsigned vr; char *name; } VarName;
+typedef struct { unsigned vr; char *name; int output; } VarName;
 static VarName *var_names = NULL;
 static size_t n_var_names = 0;
 static int var_names_loaded = 0;
@@ -671,6 +671,9 @@ static void load_var_names(const Comp *c)
         if (end == NULL) break;
         char *name = xml_attr(p, (size_t)(end - p), "name");
         char *vr = xml_attr(p, (size_t)(end - p), "valueReference");
+        char *causality = xml_attr(p, (size_t)(end - p), "causality");
+        int output = causality != NULL && strcmp(causality, "output") == 0;
+        free(causality);
         if (name != NULL && vr != NULL) {
             if (n_var_names == cap_v) {
                 cap_v = cap_v ? 2 * cap_v : 128;
@@ -680,6 +683,7 @@ static void load_var_names(const Comp *c)
             }
             var_names[n_var_names].vr = (unsigned)strtoul(vr, NULL, 10);
             var_names[n_var_names].name = name;
+            var_names[n_var_names].output = output;
             n_var_names++;
         } else {
             free(name);
@@ -699,6 +703,18 @@ static void describe_vr(const Comp *c, fmi2ValueReference vr, char *out, size_t 
         if (var_names[i].vr == vr) { name = var_names[i].name; break; }
     snprintf(out, n, "valueReference %u (%s)", vr, name ? name : "no such variable");
     pthread_mutex_unlock(&registry_lock);
+}
+
+/* 1 unless vr is known (from the model description) not to be an output. */
+static int maybe_output(const Comp *c, fmi2ValueReference vr)
+{
+    int out = 1;
+    pthread_mutex_lock(&registry_lock);
+    load_var_names(c);
+    for (size_t i = 0; i < n_var_names; i++)
+        if (var_names[i].vr == vr) { out = var_names[i].output; break; }
+    pthread_mutex_unlock(&registry_lock);
+    return out;
 }
 
 /* ---- logging ---------------------------------------------------------------------------------- */
@@ -1329,6 +1345,31 @@ EXPORT fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[
     return finish(c, C_SetString, inner.SetString(c->inner, vr, nvr, value));
 }
 
+/* Every output fmi2GetReal reports with fmi2OK (or fmi2Warning) is finite: a NaN or an
+ * infinity (extreme but finite inputs or parameters, a state restored from forged bytes) is
+ * fmi2Error naming the first such output and the time; the instance keeps its state (the host
+ * may change the inputs or restore an FMU state). Inputs and parameters are returned as set. */
+static fmi2Status finite_outputs(Comp *c, const fmi2ValueReference vr[], size_t nvr,
+                                 const fmi2Real value[], fmi2Status s)
+{
+    size_t bad = nvr, n_bad = 0;
+    for (size_t i = 0; i < nvr; i++) {
+        double v = value[i];
+        if (!(v - v == 0.0) && maybe_output(c, vr[i])) {
+            if (bad == nvr) bad = i;
+            n_bad++;
+        }
+    }
+    if (n_bad == 0) return s;
+    char what[400], more[64] = "";
+    describe_vr(c, vr[bad], what, sizeof what);
+    if (n_bad > 1) snprintf(more, sizeof more, " (and %zu more)", n_bad - 1);
+    return reject(c, "fmi2GetReal: output %s%s is %s at t=%.17g s: not finite (inputs or "
+                  "parameters outside the model's range); the outputs are undefined",
+                  what, more, isnan(value[bad]) ? "NaN" : value[bad] > 0 ? "inf" : "-inf",
+                  c->state == S_INIT || c->state == S_INSTANTIATED ? c->start_time : c->last_time);
+}
+
 EXPORT fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                               fmi2Real value[])
 {
@@ -1341,11 +1382,14 @@ EXPORT fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[],
         for (; i < nvr; i++) {
             unsigned k = vr[i] - lo; /* wraps for vr < lo */
             if (k >= n) break;
-            value[i] = f->out[k];
+            double v = f->out[k];
+            if (!(v - v == 0.0)) break; /* NaN or inf: the slow path reports it */
+            value[i] = v;
         }
         if (i == nvr) { current_comp = NULL; return fmi2OK; }
     }
-    return finish(c, C_GetReal, inner.GetReal(c->inner, vr, nvr, value));
+    fmi2Status s = finish(c, C_GetReal, inner.GetReal(c->inner, vr, nvr, value));
+    return s <= fmi2Warning ? finite_outputs(c, vr, nvr, value, s) : s;
 }
 
 EXPORT fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,

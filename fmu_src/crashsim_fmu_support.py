@@ -99,6 +99,9 @@ def step_error(t, h, t_now):
     if not math.isfinite(t) or abs(t - t_now) > 1e-9 * max(1.0, abs(t)):
         return (f"fmi2DoStep: currentCommunicationPoint {t!r} s does not match the FMU time "
                 f"{t_now!r} s")
+    if not math.isfinite(t + h):
+        return (f"fmi2DoStep at t={t!r}: currentCommunicationPoint + communicationStepSize "
+                f"({h!r} s) is not a finite time")
     return None
 
 

@@ -46,6 +46,7 @@ _ctypes.pythonapi.Py_IncRef(_ctypes.py_object(globals()))
 
 import bisect  # noqa: E402
 import csv  # noqa: E402
+import io  # noqa: E402
 import math  # noqa: E402
 import os  # noqa: E402
 import sys  # noqa: E402
@@ -80,34 +81,76 @@ G0 = 9.80665  # m/s² per g
 # ------------------------------------------------------------------------------------------
 # pulse (pure functions)
 # ------------------------------------------------------------------------------------------
-def read_table(path):
-    """(times, accelerations) from a CSV file; raises ValueError naming the file and row."""
+#: Largest table_file read (bytes): a pulse table of 100,000 rows is about 3 MB.
+MAX_TABLE_BYTES = 16 * 1024 * 1024
+
+
+def _table_text(path):
+    """The text of table_file: at most MAX_TABLE_BYTES, strict UTF-8 (a bad byte is named by
+    line and column); ValueError naming the file otherwise."""
+    shown = _clip(path, 200)
+    if os.path.isdir(path):
+        raise ValueError(f"table_file {shown}: is a folder, not a CSV file")
     if not os.path.isfile(path):
-        raise ValueError(f"table_file {path!r}: no such file")
+        raise ValueError(f"table_file {shown}: no such file")
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_TABLE_BYTES + 1)
+    except (OSError, ValueError) as e:
+        raise ValueError(f"table_file {shown}: cannot read it ({getattr(e, 'strerror', None) or e})") from None
+    if len(data) > MAX_TABLE_BYTES:
+        raise ValueError(f"table_file {shown}: larger than the limit of {MAX_TABLE_BYTES:,} bytes")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise ValueError(f"table_file {shown}: line {line}, column {col}: not UTF-8 text "
+                         f"(byte 0x{data[e.start]:02x})") from None
+
+
+def _clip(x, n=80):
+    r = repr(x)
+    return r if len(r) <= n else r[:n - 4] + " ..."
+
+
+def read_table(path):
+    """(times, accelerations) from a CSV file; raises ValueError (one line naming the file and
+    line) for anything else: missing, a folder, too large, not UTF-8, not CSV, not numbers."""
+    text = _table_text(path)
+    name = _clip(path, 200)
     ts, As = [], []
     header_allowed = True
-    with open(path, newline="", encoding="utf-8") as fh:
-        for i, row in enumerate(csv.reader(fh), start=1):
-            cells = [c.strip() for c in row if c.strip()]
-            if not cells or cells[0].startswith("#"):
-                continue
-            try:
-                t, a = float(cells[0]), float(cells[1])
-            except (ValueError, IndexError):
-                if header_allowed:
-                    header_allowed = False
-                    continue  # one header row before the data
-                raise ValueError(f"table_file {path!r}: row {i}: expected 'time,acceleration' "
-                                 f"numbers, got {row!r}") from None
-            if not (math.isfinite(t) and math.isfinite(a)):
-                raise ValueError(f"table_file {path!r}: row {i}: non-finite value")
-            header_allowed = False
-            if ts and t < ts[-1]:
-                raise ValueError(f"table_file {path!r}: row {i}: time {t} decreases")
-            ts.append(t)
-            As.append(a)
+    reader = csv.reader(io.StringIO(text, newline=""))
+    while True:
+        try:
+            row = next(reader)
+        except StopIteration:
+            break
+        except csv.Error as e:  # a field over csv's limit (131,072 characters), a NUL, ...
+            raise ValueError(f"table_file {name}: line {reader.line_num}: not a CSV table "
+                             f"({e})") from None
+        i = reader.line_num
+        cells = [c.strip() for c in row if c.strip()]
+        if not cells or cells[0].startswith("#"):
+            continue
+        try:
+            t, a = float(cells[0]), float(cells[1])
+        except (ValueError, IndexError):
+            if header_allowed:
+                header_allowed = False
+                continue  # one header row before the data
+            raise ValueError(f"table_file {name}: row {i}: expected 'time,acceleration' "
+                             f"numbers, got {_clip(row)}") from None
+        if not (math.isfinite(t) and math.isfinite(a)):
+            raise ValueError(f"table_file {name}: row {i}: non-finite value")
+        header_allowed = False
+        if ts and t < ts[-1]:
+            raise ValueError(f"table_file {name}: row {i}: time {t} decreases")
+        ts.append(t)
+        As.append(a)
     if len(ts) < 2:
-        raise ValueError(f"table_file {path!r}: needs at least two rows of time,acceleration")
+        raise ValueError(f"table_file {name}: needs at least two rows of time,acceleration")
     return ts, As
 
 
@@ -149,6 +192,15 @@ class Pulse:
             v0, x0, a0 = self.v[-1], self.x[-1], self.a[i]
             self.v.append(v0 + a0 * h + 0.5 * s * h * h)
             self.x.append(x0 + v0 * h + 0.5 * a0 * h * h + s * h ** 3 / 6.0)
+
+    def finite(self):
+        """True if a, v and x stay finite at every breakpoint and after the pulse (extreme
+        peak/duration/table values can overflow the exact integrals)."""
+        if self.sine:
+            w = math.pi / self.duration
+            return all(math.isfinite(v) for v in (self.peak / w, 2.0 * self.peak / w,
+                                                    self.peak / w * self.duration))
+        return all(math.isfinite(v) for v in (*self.a, *self.v, *self.x))
 
     @staticmethod
     def _interp(pts, t):
@@ -304,7 +356,18 @@ class Sled(_fmu.ShimReporting, Fmi2Slave):
                 self._pulse = Pulse(p["shape"], p["peak"], p["rise"], p["duration"], p["fall"],
                                     p["delay"], table, p["table_scale"])
                 a, v, x = self._pulse(self._t)
-                self._out = [a, a, v, x]
+                if not self._pulse.finite():
+                    self._pulse = None
+                    self._fail(f"initialization failed: parameters peak = {p['peak']!r} m/s2, "
+                               f"duration = {p['duration']!r} s, rise = {p['rise']!r} s"
+                               f"{', table_scale = ' + repr(p['table_scale']) if p['shape'] == 3 else ''}"
+                               " give a non-finite sled velocity or displacement")
+                elif not all(math.isfinite(u) for u in (a, v, x)):
+                    self._pulse = None
+                    self._fail(f"initialization failed: at startTime = {self._t!r} s the sled "
+                               "displacement is not finite (a start time too large)")
+                else:
+                    self._out = [a, a, v, x]
         except Exception as e:  # noqa: BLE001 - reported, never raised into pythonfmu
             self._unexpected("fmi2ExitInitializationMode: initialization failed", e)
         self._mode = "step"
@@ -325,7 +388,13 @@ class Sled(_fmu.ShimReporting, Fmi2Slave):
             t1 = current_time + step_size
             v0 = self._pulse(current_time)[1]
             a, v, x = self._pulse(t1)
-            self._out = [a, (v - v0) / step_size, v, x]
+            out = [a, (v - v0) / step_size, v, x]
+            if not all(math.isfinite(u) for u in out):  # x after coasting for ~1e300 s
+                bad = [n for (n, _u, _d), u in zip(self.OUTPUTS, out) if not math.isfinite(u)]
+                self._report(ERROR, f"fmi2DoStep at t={current_time!r} over {step_size!r} s "
+                                    f"refused: output {bad[0]} would not be finite at t={t1!r} s")
+                return False
+            self._out = out
             self._t = t1
             return True
         except Exception as e:  # noqa: BLE001

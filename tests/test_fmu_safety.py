@@ -12,7 +12,6 @@ import math
 import os
 import shutil
 import subprocess
-import time
 import zipfile
 from pathlib import Path
 from urllib.parse import quote
@@ -482,10 +481,10 @@ def test_absurd_step_is_refused_at_once(extracted, model):
     fmu = extracted[model]
     d = driver(fmu)
     c = running(fmu)
-    t0 = time.perf_counter()
     r = d("step", comp=c, t=0.0, h=1e3)
-    assert time.perf_counter() - t0 < 2.0
+    # refused before computing (no timing in tests: the refusal names the count, nothing moved)
     assert r["status"] == ERROR and "more than the 100000 allowed in one step" in text(r), text(r)
+    assert "1e+07 substeps" in text(r) or "4e+06 substeps" in text(r), text(r)
     assert d("GetRealStatus", comp=c)["value"] == 0.0
     assert d("step", comp=c, t=0.0, h=1e-3)["status"] == OK
     d("free", comp=c)
@@ -519,6 +518,159 @@ def test_discard_then_retry_from_last_successful_time(extracted):
     assert d("step", comp=c, t=1e-3, h=1e-3)["status"] == DISCARD
     assert d("Terminate", comp=c)["status"] == OK   # terminate from stepFailed
     d("free", comp=c)
+
+
+# ---- outputs are finite whenever they are reported as valid ------------------------------------
+def _finite(r) -> bool:
+    return all(math.isfinite(v) for v in r["values"])
+
+
+def test_non_finite_outputs_are_never_ok(extracted):
+    """Finite but extreme inputs or parameters used to give fmi2OK with inf/NaN outputs
+    (HeadNeck's head.a_res at initialization, Seat's head-restraint force, all of Sled's
+    outputs): every fmi2GetReal that reports fmi2OK now has finite outputs, else fmi2Error
+    naming the output and the time, and the instance goes on once the input is sane."""
+    hn = extracted["HeadNeck"]
+    d = driver(hn)
+    c = instantiate(hn)["comp"]
+    d("setup", comp=c)
+    d("EnterInitializationMode", comp=c)
+    d("SetReal", comp=c, vrs=[hn.vr["impact.Fx"]], values=[1e308])
+    r = d("GetReal", comp=c, vrs=hn.outputs)
+    assert r["status"] == ERROR and "head.a_res" in text(r) and "is inf at t=0" in text(r), text(r)
+    assert len(r["log"]) == 1
+    assert d("ExitInitializationMode", comp=c)["status"] == OK     # the model itself is fine
+    r = d("GetReal", comp=c, vrs=hn.outputs)                       # the shim's fast path
+    assert r["status"] == ERROR and "not finite" in text(r), text(r)
+    d("SetReal", comp=c, vrs=[hn.vr["impact.Fx"]], values=[0.0])
+    assert d("step", comp=c, t=0.0, h=1e-3)["status"] == OK
+    r = d("GetReal", comp=c, vrs=hn.outputs)
+    assert r["status"] == OK and _finite(r)
+    d("free", comp=c)
+
+    seat = extracted["Seat"]
+    d = driver(seat)
+    c = running(seat)
+    hr = [seat.vr[n] for n in ("impact.Fx", "impact.Fz", "hr.force")]
+    d("SetReal", comp=c, vrs=[seat.vr["head.vx"], seat.vr["head.x"]], values=[-1e308, -1e308])
+    r = d("GetReal", comp=c, vrs=seat.outputs)
+    assert r["status"] == ERROR and "impact.Fx" in text(r) and "(and 2 more)" in text(r), text(r)
+    r = d("GetReal", comp=c, vrs=[seat.vr["torso.x"]])             # finite ones still read
+    assert r["status"] == OK and _finite(r)
+    d("SetReal", comp=c, vrs=[seat.vr["head.vx"], seat.vr["head.x"]], values=[0.0, 0.0])
+    r = d("GetReal", comp=c, vrs=hr)
+    assert r["status"] == OK and _finite(r)
+    d("free", comp=c)
+
+    sled = extracted["Sled"]
+    d = driver(sled)
+    c = instantiate(sled)["comp"]
+    d("setup", comp=c)
+    d("EnterInitializationMode", comp=c)
+    d("SetReal", comp=c, vrs=[sled.vr["peak"]], values=[1e308])
+    r = d("ExitInitializationMode", comp=c)
+    assert r["status"] == ERROR and "non-finite sled velocity" in text(r), text(r)
+    assert d("GetReal", comp=c, vrs=sled.outputs)["status"] == ERROR   # sticky
+    d("free", comp=c)
+    # time itself overflowing: refused, nothing changes
+    c = instantiate(sled)["comp"]
+    d("setup", comp=c, start=1e308)   # coasting since t = 0.1 s: x(1e308 s) overflows
+    d("EnterInitializationMode", comp=c)
+    r = d("ExitInitializationMode", comp=c)
+    assert r["status"] == ERROR and "startTime = 1e+308 s" in text(r), text(r)
+    d("free", comp=c)
+    c = instantiate(sled)["comp"]
+    d("setup", comp=c, start=1e306)
+    d("EnterInitializationMode", comp=c)
+    assert d("ExitInitializationMode", comp=c)["status"] == OK
+    r = d("step", comp=c, t=1e306, h=1.7976931348623157e308)
+    assert r["status"] == ERROR and "not a finite time" in text(r), text(r)
+    r = d("step", comp=c, t=1e306, h=1e308)
+    assert r["status"] == ERROR and "output x would not be finite" in text(r), text(r)
+    assert d("GetRealStatus", comp=c)["value"] == 1e306
+    r = d("GetReal", comp=c, vrs=sled.outputs)
+    assert r["status"] == OK and _finite(r), r
+    assert d("step", comp=c, t=1e306, h=1e-3)["status"] == OK
+    d("free", comp=c)
+
+
+def test_forged_state_with_nan_outputs_is_not_ok(extracted):
+    """A serialized state whose bytes were edited to hold NaN outputs restores, but its
+    outputs are never reported as valid."""
+    fmu = extracted["HeadNeck"]
+    d = driver(fmu)
+    c = running(fmu)
+    assert d("step", comp=c, t=0.0, h=1e-3)["status"] == OK
+    s = d("GetFMUstate", comp=c)["state"]
+    blob = bytes.fromhex(d("serialize", comp=c, state=s)["bytes"])
+    i = blob.index(b'"out":{"l":[{"f":"') + len(b'"out":{"l":[{"f":"')
+    j = blob.index(b'"', i)
+    forged = blob[:i] + b"nan" + blob[j:]
+    r = d("deserialize", comp=c, bytes=forged.hex())
+    assert r["status"] == OK, r
+    assert d("SetFMUstate", comp=c, state=r["state"])["status"] == OK
+    r = d("GetReal", comp=c, vrs=fmu.outputs)
+    assert r["status"] == ERROR and "is NaN at t=0.001" in text(r), text(r)
+    assert d("SetFMUstate", comp=c, state=s)["status"] == OK
+    r = d("GetReal", comp=c, vrs=fmu.outputs)
+    assert r["status"] == OK and _finite(r)
+    d("free", comp=c)
+
+
+# ---- files the FMUs read: one line naming the file ---------------------------------------------
+def _init_error(fmu: Fmu, setup) -> str:
+    d = driver(fmu)
+    c = instantiate(fmu)["comp"]
+    d("setup", comp=c)
+    d("EnterInitializationMode", comp=c)
+    setup(d, c)
+    r = d("ExitInitializationMode", comp=c)
+    d("free", comp=c)
+    assert r["status"] == ERROR and len(r["log"]) == 1, r
+    msg = text(r)
+    assert "\n" not in msg and "Traceback" not in msg and "unexpected" not in msg, msg
+    return msg
+
+
+def test_sled_table_file_errors_are_one_line_naming_file_and_line(extracted, tmp_path):
+    sled = extracted["Sled"]
+    files = {
+        "utf8.csv": (b"t,a\n0,0\n0.01,\xff5\n", "line 3, column 6: not UTF-8 text (byte 0xff)"),
+        "field.csv": (b"t,a\n0,0\n0.01," + b"1" * 200_000 + b"\n", "line 3: not a CSV table (field larger"),
+        "quote.csv": (b't,a\n0,0\n"0.01,5\n' + b"x" * 200_000, "not a CSV table"),
+        "words.csv": (b"t,a\n0,0\nsoon,5\n", "row 3: expected 'time,acceleration' numbers"),
+    }
+    for name, (data, needle) in files.items():
+        (tmp_path / name).write_bytes(data)
+    big = tmp_path / "big.csv"
+    with open(big, "wb") as fh:      # sparse: 17 MiB that take no room
+        fh.truncate(17 * 1024 * 1024)
+    files["big.csv"] = (None, "larger than the limit of 16,777,216 bytes")
+    (tmp_path / "folder.csv").mkdir()
+    files["folder.csv"] = (None, "is a folder")
+
+    for name, (_, needle) in files.items():
+        path = str(tmp_path / name)
+
+        def setup(d, c, path=path):
+            assert d("SetInteger", comp=c, vrs=[sled.vr["shape"]], values=[3])["status"] == OK
+            assert d("SetString", comp=c, vr=sled.vr["table_file"], value=hexs(path))["status"] == OK
+        msg = _init_error(sled, setup)
+        assert needle in msg and path in msg, (name, msg)
+
+
+def test_parameter_file_errors_are_one_short_line(extracted, tmp_path):
+    hn = extracted["HeadNeck"]
+    vr = hn.vr["parameter_file"]
+    big = tmp_path / "big.toml"
+    with open(big, "wb") as fh:      # sparse: never read whole (the loader's 16 MiB bound)
+        fh.truncate(17 * 1024 * 1024)
+    for value, needle in [(str(big), "larger than the limit of 16,777,216 bytes"),
+                          (str(tmp_path), "is a folder, not a file"),
+                          (str(tmp_path / "a\nb.toml"), "no such file"),
+                          ("/nonexistent/" + "x" * 5000 + ".toml", "no such file")]:
+        msg = _init_error(hn, lambda d, c, v=value: d("SetString", comp=c, vr=vr, value=hexs(v)))
+        assert needle in msg and len(msg) < 700, (value[:80], msg[:800])
 
 
 # ---- platforms and documentation -------------------------------------------------------------

@@ -258,19 +258,19 @@ class HeadNeckSlave(Fmi2Slave):
         Simulator, compile_model, load_parameters, hparams, HeadneckError, ParameterError, _ = _library()
         pf = self._str["parameter_file"]
         options = hparams.parse_options([self._str["options"]])
+        from .headneck import schema
         if pf:
             path = os.path.abspath(pf)
             if not os.path.isfile(path):
-                raise ParameterError(f"parameter_file {pf!r}: no such file ({path})")
-            # keyed by content: the same file in another folder (a copy beside another FMU
-            # extraction, a sweep case's temporary folder) reuses the compiled model; an edited
-            # file does not
-            with open(path, "rb") as fh:
-                file_key = hashlib.sha256(fh.read()).hexdigest()
+                what = "is a folder, not a file" if os.path.isdir(path) else "no such file"
+                raise ParameterError(f"parameter_file {schema.clip(repr(pf))}: {what}"
+                                     + ("" if path == pf else f" ({schema.clip(repr(path))})"))
         else:
             path = self._set_file(self._str["parameter_set"], ParameterError)
-            with open(path, "rb") as fh:
-                file_key = hashlib.sha256(fh.read()).hexdigest()
+        # keyed by content: the same file in another folder (a copy beside another FMU
+        # extraction, a sweep case's temporary folder) reuses the compiled model; an edited
+        # file does not. Read with the loader's size bound (a huge file is refused, not read).
+        file_key = hashlib.sha256(schema.read_bytes(path, ParameterError, "parameter file")).hexdigest()
         scales = tuple(self._par[n] for n, _, _ in naming.SCALES)
         key = (file_key, tuple(sorted(options.items())), scales)
         model = _MODEL_CACHE.get(key)
@@ -431,6 +431,10 @@ class HeadNeckSlave(Fmi2Slave):
         if not math.isfinite(t) or abs(t - sim.t) > 1e-9 * max(1.0, abs(t)):
             self._report(runtime.ERROR, f"fmi2DoStep: currentCommunicationPoint {t!r} s does not "
                                         f"match the FMU time {sim.t!r} s")
+            return False
+        if not math.isfinite(t + h):
+            self._report(runtime.ERROR, f"fmi2DoStep at t={_fmt(t)}: currentCommunicationPoint + "
+                                        f"communicationStepSize ({h!r} s) is not a finite time")
             return False
         n_sub = h / sim.dt
         if not n_sub <= MAX_SUBSTEPS:
