@@ -514,6 +514,11 @@ class Master:
                 inst = self.inst[name]
                 inst.last_inputs = [0.0] * (len(self._wires[name]) + len(self._signals.get(name, ())))
             names, units = self._columns()
+            try:  # the records of the whole run, before the first step
+                from headneck import limits
+                limits.check_cosim(sysm.stop - sysm.start, sysm.step, len(names))
+            except Exception as e:  # noqa: BLE001 - headneck's ResourceLimitError
+                raise MasterError(str(e), None, "setup", sysm.start) from None
             self._initialize()
             rows.append(self._row())
             h, t0 = sysm.step, sysm.start

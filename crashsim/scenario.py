@@ -89,6 +89,12 @@ NBDL_TEMPLATE = "nbdl-15g.toml.in"
 NBDL_PREFIX = "nbdl-15g-"
 
 
+#: The FMUs' default internal steps (HeadNeck.fmu's and Seat.fmu's ``substep``), s: the run's
+#: total substeps are bounded like the library's RK steps (headneck.limits.check_cosim).
+HEADNECK_SUBSTEP = 1e-4
+SEAT_SUBSTEP = 2.5e-4
+
+
 class ScenarioFileError(ValueError):
     """An invalid scenario or sweep file: the message names the file and the key."""
 
@@ -245,6 +251,11 @@ def from_dict(raw: dict, path: str, default_name: str) -> Scenario:
         max_iter=int(_num(path, "max_iter", raw.get("max_iter", 20), positive=True)),
         fmus={k: str(v) for k, v in raw.get("fmus", {}).items()},
         analysis=dict(raw.get("analysis", {})), raw=raw)
+    try:  # before anything is built: a run too long for its steps is refused up front
+        from headneck import limits
+        limits.check_cosim(sc.duration, sc.step)
+    except Exception as e:  # noqa: BLE001 - headneck's ResourceLimitError / SimulationError
+        raise ScenarioFileError(f"{path}: {e}") from None
     n = round(sc.duration / sc.step)
     if abs(n * sc.step - sc.duration) > 1e-9 * sc.duration:
         raise ScenarioFileError(f"{path}: key duration: {sc.duration!r} s is not a whole number of "
@@ -267,6 +278,16 @@ def from_dict(raw: dict, path: str, default_name: str) -> Scenario:
     sc.sled = _sled_params(raw.get("sled", {}), path, base) if "sled" in raw else {}
     sc.seat = _si_params(raw.get("seat", {}), path, "seat")
     sc.headneck = _si_params(raw.get("headneck", {}), path, "headneck")
+    subs = {f"{fmu}.substep": sec.get("substep", default)
+            for fmu, sec, default in (("HeadNeck", sc.headneck, HEADNECK_SUBSTEP),
+                                      ("Seat", sc.seat, SEAT_SUBSTEP))
+            if fmu == "HeadNeck" or layout == "sled-seat"}
+    if all(isinstance(v, float) and v > 0 for v in subs.values()):  # else the FMU names it
+        try:
+            from headneck import limits
+            limits.check_cosim(sc.duration, sc.step, substeps=subs)
+        except Exception as e:  # noqa: BLE001 - headneck's ResourceLimitError
+            raise ScenarioFileError(f"{path}: {e}") from None
     if "parameter_file" in sc.headneck and sc.headneck["parameter_file"]:
         pf = Path(str(sc.headneck["parameter_file"]))
         sc.headneck["parameter_file"] = str(pf if pf.is_absolute() else (base / pf).resolve())

@@ -4,6 +4,8 @@
 whose arrays (the inputs sampled at every stage, the recorded states and outputs) would exceed
 :data:`MAX_STEPS` or :data:`MAX_RUN_MB`, with one line saying how large it would be. The FMU
 bounds each ``fmi2DoStep`` on its own (``MAX_SUBSTEPS`` in the slave) and records nothing.
+:func:`check_cosim` applies the same limits to a co-simulation run (crashsim: its communication
+steps, each FMU's substeps over the run, the master's records), before anything is built.
 """
 from __future__ import annotations
 
@@ -51,3 +53,34 @@ def check_run(duration: float, dt: float, record_dt: float, n_state: int, n_outp
         raise SimulationError(f"record_dt {record_dt:g} s is longer than the run ({duration:g} s)")
     return int(round(steps))
 
+
+
+#: Bytes a co-simulation master (crashsim) holds per recorded value: the Python float of a
+#: step's row, its list slot and the final float64 array.
+COSIM_BYTES_PER_VALUE: int = 40
+
+
+def check_cosim(duration: float, step: float, n_columns: int = 0,
+                substeps: dict[str, float] | None = None) -> int:
+    """The communication steps of a co-simulation run of ``duration`` s at ``step`` s, or
+    ResourceLimitError (one line with the numbers and the limits) if the steps, any
+    component's internal substeps over the run (``substeps``: name -> substep, s) exceed
+    MAX_STEPS, or the records (steps + 1 rows of ``n_columns`` values) exceed MAX_RUN_MB."""
+    for name, v in (("duration", duration), ("step", step), *(substeps or {}).items()):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
+            raise SimulationError(f"{name} must be a positive finite number of seconds, got {v!r}")
+    steps = duration / step
+    mb = (steps + 1.0) * n_columns * COSIM_BYTES_PER_VALUE / 1e6
+    if not (steps <= MAX_STEPS and mb <= MAX_RUN_MB):
+        raise ResourceLimitError(
+            f"a run of {duration:g} s in communication steps of {step:g} s needs {steps:.3g} steps "
+            f"(limit {MAX_STEPS:,})" + (f" and {mb:.3g} MB of records of {n_columns} columns "
+                                         f"(limit {MAX_RUN_MB:,.0f} MB)" if n_columns else "")
+            + "; shorten the run or use a larger step")
+    for name, h in (substeps or {}).items():
+        n = duration / h
+        if not n <= MAX_STEPS:
+            raise ResourceLimitError(
+                f"a run of {duration:g} s needs {n:.3g} substeps of {name} ({h:g} s each; limit "
+                f"{MAX_STEPS:,}); shorten the run or use a larger substep")
+    return int(round(steps))

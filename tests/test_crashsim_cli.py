@@ -127,3 +127,18 @@ def test_fmu_failure_exits_1_with_partial_results(fmus, tmp_path):
     assert e["last_good"]["time"] == pytest.approx(float(last[0]))
     assert e["last_good"]["time"] <= e["time"]
     assert list(e["last_good"]["state"]) == header[1:]
+
+
+@pytest.mark.parametrize("opt, needle", [
+    ("duration=1e9", "needs 5e+12 steps (limit 10,000,000)"),
+    ("step=1e-300", "needs 2e+299 steps (limit 10,000,000)"),
+    ("headneck.substep=1e-12", "substeps of HeadNeck.substep"),
+    ("seat.substep=1e-12", "substeps of Seat.substep"),
+])
+def test_run_too_large_is_refused_up_front(fmus, tmp_path, opt, needle):
+    """Issue 11, item 5, for crashsim: these ran for hours (or until memory ran out) before."""
+    out = tmp_path / "big"
+    line = _one_line_error(cli("run", "euroncap-whiplash-low", "--out", str(out), "--no-plots",
+                               "--set", opt))
+    assert needle in line and "euroncap-whiplash-low.toml" in line, line
+    assert not out.exists()   # refused before anything was built

@@ -17,10 +17,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: headneck modules crashsim may import: they work on recorded signals (the run report, the
 #: criteria and their filters, the figures of results) or are the built-in inputs (scenarios,
-#: NBDL data) and errors; never the model (params, model, kernels, simulator, outputs).
+#: NBDL data), errors and the run-size bounds (limits: numbers only, shared with the library's
+#: runs); never the model (params, model, kernels, simulator, outputs).
 ALLOWED = {"headneck", "headneck.report", "headneck.criteria", "headneck.filters",
            "headneck.plotting", "headneck.plotjobs", "headneck.serialize", "headneck.errors",
-           "headneck.scenarios", "headneck.nbdl"}
+           "headneck.scenarios", "headneck.nbdl", "headneck.limits"}
 MODEL_MODULES = ("headneck.params", "headneck.model", "headneck.kinematics", "headneck.elements",
                  "headneck.facets", "headneck.dynamics", "headneck.integrators",
                  "headneck.simulator", "headneck.outputs")

@@ -4,6 +4,7 @@ the scale table is one, and stresses stay finite for every accepted scale."""
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -278,3 +279,22 @@ def test_built_in_sets_give_finite_outputs_with_a_free_t1(name):
     assert np.all(np.isfinite(sim.outputs()))
     sim.step(5e-3, [-50.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.5])
     assert np.all(np.isfinite(sim.outputs()))
+
+
+def test_cosim_run_size_numbers():
+    """headneck.limits.check_cosim, the bound crashsim applies to its runs (steps, substeps of
+    each FMU, records of the master)."""
+    from headneck import limits
+    from headneck.errors import ResourceLimitError, SimulationError
+    assert limits.check_cosim(0.2, 5e-4, 150, {"HeadNeck.substep": 1e-4}) == 400
+    with pytest.raises(ResourceLimitError, match=r"needs 1e\+08 steps \(limit 10,000,000\)"):
+        limits.check_cosim(1e4, 1e-4)
+    with pytest.raises(ResourceLimitError, match=r"needs 2e\+07 substeps of HeadNeck.substep"):
+        limits.check_cosim(2.0, 1e-3, 0, {"HeadNeck.substep": 1e-7})
+    # 1e6 steps of 150 columns: 6,000 MB of records
+    with pytest.raises(ResourceLimitError, match=r"and 6e\+03 MB of records of 150 columns"):
+        limits.check_cosim(1e3, 1e-3, 150)
+    assert limits.check_cosim(1e2, 1e-3, 150) == 100_000     # 600 MB: accepted
+    for bad in (0.0, -1.0, math.nan, math.inf, True):
+        with pytest.raises(SimulationError, match="positive finite"):
+            limits.check_cosim(bad, 1e-3)
