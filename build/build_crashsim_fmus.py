@@ -55,8 +55,11 @@ _COMMON = (
     ("fmi2DoStep", "communicationStepSize &le; 0 or not finite; currentCommunicationPoint is not "
      "the FMU's time; their sum is not a finite time; Sled: an output that would not be finite",
      "fmi2Error", "unchanged"),
-    ("fmi2SetFMUstate", "a state that is not this FMU's (or cannot be restored)", "fmi2Error",
-     "unchanged (error if half restored)"),
+    ("fmi2SetupExperiment", "startTime not finite", "fmi2Error", "unchanged"),
+    ("fmi2SetFMUstate", "a state that is not this FMU's, or whose values this FMU would not "
+     "accept (an unknown mode, parameters that fmi2ExitInitializationMode refuses, a NaN or "
+     "infinite time, state or output: forged serialized bytes)", "fmi2Error",
+     "unchanged (nothing restored; error if half restored)"),
 )
 MODEL_ERRORS = {
     "Sled": _COMMON,

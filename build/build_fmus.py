@@ -524,6 +524,9 @@ HEADNECK_ERRORS = (
     ("fmi2DoStep", "the state diverges (names the segment and the time)", "fmi2Discard",
      "stepFailed; the state is that of the step's start = lastSuccessfulTime, fmi2Terminated "
      "true; the host may retry"),
+    ("fmi2SetFMUstate", "a state whose values this FMU would not accept (an unknown mode, a "
+     "parameter or input NaN/infinite, substep or a scale factor &le; 0: forged serialized bytes)",
+     "fmi2Error", "unchanged (nothing restored)"),
     ("fmi2SetFMUstate", "the state cannot be restored (the simulator cannot be rebuilt)",
      "fmi2Error", "error"),
 )

@@ -36,6 +36,18 @@ STATUS = {OK: Fmi2Status.ok, WARNING: Fmi2Status.warning, DISCARD: Fmi2Status.di
 # larger step is refused with fmi2Error instead of computing for minutes (documented).
 MAX_SUBSTEPS = 100_000
 
+#: The slaves' modes (what an FMU state may hold).
+MODES = ("instantiated", "initialization", "step", "terminated")
+
+
+def finite_numbers(values, what):
+    """Why ``values`` (an iterable of numbers) are not all finite numbers, or None."""
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            return f"{what} holds {str(v)[:40]!r}, not a finite number"
+    return None
+
+
 PREFIX = "crashsim_fmu_"  # the shim's exported helper names in Sled.fmu and Seat.fmu
 _SHIMS = {}
 _MESSAGE_FNS = {}
@@ -90,6 +102,14 @@ def where(exc):
     """' (file.py:line)' of the innermost frame of an exception."""
     tb = traceback.extract_tb(exc.__traceback__)
     return f" ({os.path.basename(tb[-1].filename)}:{tb[-1].lineno})" if tb else ""
+
+
+def start_time_ok(slave, start_time):
+    """True for a finite fmi2SetupExperiment startTime; else fmi2Error naming it (not stored)."""
+    if isinstance(start_time, (int, float)) and math.isfinite(start_time):
+        return True
+    slave._report(ERROR, f"fmi2SetupExperiment: startTime {start_time!r} is not finite")
+    return False
 
 
 def step_error(t, h, t_now):
@@ -237,10 +257,21 @@ class ShimReporting:
             report_static(ERROR, msg)
             return {"invalid": msg}
 
-    def _state_is_invalid(self, state):
-        """True (and fmi2Error, nothing changed) for a state this FMU did not write."""
-        if isinstance(state, dict) and "invalid" not in state and "mode" in state:
+    def _state_is_invalid(self, state, check=None):
+        """True (and fmi2Error, nothing changed) for a state this FMU did not write, or whose
+        values this FMU would not accept (``check(state)``: why not, or None; a serialized
+        state is bytes from the host, checked like the values it holds)."""
+        why = None
+        if not (isinstance(state, dict) and "invalid" not in state and "mode" in state):
+            why = state.get("invalid") if isinstance(state, dict) else "not a state of this FMU"
+        elif state["mode"] not in MODES:
+            why = f"mode {str(state['mode'])[:40]!r} is not one of {', '.join(MODES)}"
+        elif check is not None:
+            try:
+                why = check(state)
+            except Exception as e:  # noqa: BLE001 - a missing key, a value of the wrong type
+                why = f"malformed ({type(e).__name__}: {str(e)[:80]})"
+        if why is None:
             return False
-        why = state.get("invalid") if isinstance(state, dict) else "not a state of this FMU"
-        self._report(ERROR, f"fmi2SetFMUstate: invalid state: {why}")
+        self._report(ERROR, f"fmi2SetFMUstate: invalid state: {why}; nothing restored")
         return True

@@ -419,7 +419,8 @@ class Seat(_fmu.ShimReporting, Fmi2Slave):
 
     # ---- lifecycle
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._t = float(start_time)
+        if _fmu.start_time_ok(self, start_time):
+            self._t = float(start_time)
 
     def enter_initialization_mode(self):
         self._mode = "initialization"
@@ -484,8 +485,18 @@ class Seat(_fmu.ShimReporting, Fmi2Slave):
                 "y": None if self._y is None else list(self._y), "xs": self._xs, "vs": self._vs,
                 "work": self._work, "acc": list(self._acc), "fault": self._fault}
 
+    def _check_state(self, s):
+        if set(s["p"]) != set(self._p) or set(s["u"]) != set(self._u):
+            return "its parameters or inputs are not this FMU's"
+        why = _fmu.finite_numbers([*s["p"].values(), *s["u"].values(), s["t"], s["xs"], s["vs"],
+                                   s["work"], *s["acc"], *(s["y"] or ())], "a value")
+        if why is None and s["y"] is not None:
+            why = f"{len(s['y'])} state values, expected 6" if len(s["y"]) != 6 else \
+                check_parameters(s["p"])
+        return why
+
     def _set_fmu_state(self, s):
-        if self._state_is_invalid(s):
+        if self._state_is_invalid(s, self._check_state):
             return
         try:
             self._p = {k: float(v) for k, v in s["p"].items()}

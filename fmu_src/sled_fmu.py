@@ -335,7 +335,8 @@ class Sled(_fmu.ShimReporting, Fmi2Slave):
 
     # ---- lifecycle
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._t = float(start_time)
+        if _fmu.start_time_ok(self, start_time):
+            self._t = float(start_time)
 
     def enter_initialization_mode(self):
         self._mode = "initialization"
@@ -406,8 +407,23 @@ class Sled(_fmu.ShimReporting, Fmi2Slave):
         return {"p": dict(self._p), "table_file": self._table_file, "mode": self._mode,
                 "t": self._t, "out": list(self._out), "fault": self._fault}
 
+    def _check_state(self, state):
+        p = state["p"]
+        if set(p) != set(self._p):
+            return f"parameters {sorted(p)[:8]} are not this FMU's"
+        # parameters as set (a NaN one is refused at initialization, not when set)
+        why = _fmu.finite_numbers([state["t"], *state["out"]], "the time or the outputs")
+        if why is None and len(state["out"]) != len(self.OUTPUTS):
+            why = f"{len(state['out'])} outputs, expected {len(self.OUTPUTS)}"
+        if why is None and not isinstance(state["table_file"], str):
+            why = "table_file is not a string"
+        if why is None and state["mode"] in ("step", "terminated") and state["fault"] is None:
+            pp = dict(p, shape=int(p["shape"]))
+            why = check_parameters(pp, state["table_file"])
+        return why
+
     def _set_fmu_state(self, state):
-        if self._state_is_invalid(state):
+        if self._state_is_invalid(state, self._check_state):
             return
         try:
             self._p = dict(state["p"])

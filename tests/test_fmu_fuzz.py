@@ -190,7 +190,7 @@ def _do(spec, d, c, m, held, act, ok):  # noqa: C901 - one branch per action
                 m.state = "error"
             else:
                 assert r["status"] == OK, (m.state, r)
-                assert all(not math.isnan(v) for v in r["values"]), r
+                assert all(math.isfinite(v) for v in r["values"]), r
         return r
     if op in ("step", "step_wrong_t"):
         h = act[1] if op == "step" else 1e-3
@@ -568,3 +568,64 @@ def _pointer_prop(extracted, ptrs):  # noqa: F811
 
 
 test_pointers, test_fuzz_pointers = _pointer_prop
+
+
+# ---- extreme but finite values: outputs reported with fmi2OK are finite ----------------------------
+EXTREME = st.one_of(st.floats(allow_nan=False, allow_infinity=False),
+                    st.sampled_from([1e308, -1e308, 1e200, 5e-324, -0.0]),
+                    st.floats(-1e3, 1e3))
+SLED_PARAMS = ("peak", "rise", "duration", "fall", "delay")
+
+
+def _check_outputs(d, c, fmu) -> None:
+    r = d("GetReal", comp=c, vrs=fmu.outputs)
+    assert r["status"] in (OK, ERROR), r
+    if r["status"] == OK:
+        assert all(math.isfinite(v) for v in r["values"]), r
+    else:
+        assert len(r["log"]) == 1, r
+
+
+@two_tiers(15, data=st.data())
+def _extreme_prop(extracted, model, data):  # noqa: F811
+    """Any finite input (HeadNeck, Seat) or parameter (Sled) value: every call returns a
+    status a host can act on, and an fmi2OK fmi2GetReal never has a NaN or inf output."""
+    fmu = extracted[model]
+    d = driver(fmu)
+    c = instantiate(fmu)["comp"]
+    try:
+        d("setup", comp=c, start=data.draw(st.sampled_from([0.0, 0.0, 1e5, 1e300]), label="t0"))
+        d("EnterInitializationMode", comp=c)
+        if model == "Sled":
+            vals = data.draw(st.lists(EXTREME, min_size=len(SLED_PARAMS), max_size=len(SLED_PARAMS)),
+                             label="params")
+            count("values", len(vals) + 1)
+            d("SetInteger", comp=c, vrs=[fmu.vr["shape"]], values=[data.draw(st.integers(0, 2))])
+            d("SetReal", comp=c, vrs=[fmu.vr[n] for n in SLED_PARAMS], values=vals)
+        inputs = [v for v in fmu.inputs]
+        if inputs:
+            vals = data.draw(st.lists(EXTREME, min_size=len(inputs), max_size=len(inputs)), label="u")
+            count("values", len(vals))
+            assert d("SetReal", comp=c, vrs=inputs, values=vals)["status"] == OK
+            _check_outputs(d, c, fmu)
+        r = d("ExitInitializationMode", comp=c)
+        assert r["status"] in (OK, ERROR), r
+        _check_outputs(d, c, fmu)
+        t = d("GetRealStatus", comp=c)["value"] if r["status"] == OK else 0.0
+        for h in data.draw(st.lists(st.sampled_from([1e-3, 2e-3, 1e6, 1e300]), min_size=1, max_size=3),
+                           label="steps"):
+            count("values")
+            if model != "Sled" and h > 1.0:
+                continue  # refused at once anyway (too many substeps): covered by the step property
+            r = d("step", comp=c, t=t, h=h)
+            assert r["status"] in (OK, DISCARD, ERROR), r
+            if r["status"] == OK:
+                t = t + h
+            _check_outputs(d, c, fmu)
+    finally:
+        d("free", comp=c)
+
+
+_q, _f = _extreme_prop
+test_extreme_values = pytest.mark.parametrize("model", ["HeadNeck", "Seat", "Sled"])(_q)
+test_fuzz_extreme_values = pytest.mark.parametrize("model", ["HeadNeck", "Seat", "Sled"])(_f)

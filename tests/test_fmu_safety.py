@@ -617,6 +617,55 @@ def test_forged_state_with_nan_outputs_is_not_ok(extracted):
     d("free", comp=c)
 
 
+@pytest.mark.parametrize("model, old, new, needle", [
+    ("HeadNeck", b'"substep":{"f":"', b'"substep":{"f":"-', "substep = -"),
+    ("HeadNeck", b'"mode":"step"', b'"mode":"zzz"', "mode 'zzz' is not one of"),
+    ("HeadNeck", b'"impact.x":{"f":"0x0.0p+0"}', b'"impact.x":{"f":"inf"}', "impact.x = inf"),
+    ("Sled", b'"duration": 0.1', b'"duration": -1.0', "parameter duration = -1.0 s must be positive"),
+    ("Sled", b'"shape": 1', b'"shape": 7', "parameter shape = 7"),
+    ("Sled", b'"mode": "step"', b'"mode": "running"', "mode 'running'"),
+    ("Seat", b'"torso.mass": ', b'"torso.mass": -', "parameter torso.mass = -"),
+    ("Seat", b'"t": 0.001', b'"t": NaN', "holds 'nan', not a finite number"),
+])
+def test_forged_state_values_are_refused_and_nothing_changes(extracted, model, old, new, needle):
+    """A serialized state is bytes from the host: its values are checked as the setters and
+    the initialization check them (a negative torso mass or a negative pulse duration used to
+    be restored and run)."""
+    fmu = extracted[model]
+    d = driver(fmu)
+    c = running(fmu)
+    assert d("step", comp=c, t=0.0, h=1e-3)["status"] == OK
+    s = d("GetFMUstate", comp=c)["state"]
+    blob = bytes.fromhex(d("serialize", comp=c, state=s)["bytes"])
+    assert old in blob, blob[:400]
+    r = d("deserialize", comp=c, bytes=blob.replace(old, new, 1).hex())
+    assert r["status"] == OK, r
+    r = d("SetFMUstate", comp=c, state=r["state"])
+    assert r["status"] == ERROR and "invalid state" in text(r) and needle in text(r), text(r)
+    assert len(r["log"]) == 1
+    # nothing restored: the run goes on from where it was
+    assert d("GetRealStatus", comp=c)["value"] == pytest.approx(1e-3)
+    assert d("step", comp=c, t=1e-3, h=1e-3)["status"] == OK
+    r = d("GetReal", comp=c, vrs=fmu.outputs)
+    assert r["status"] == OK and _finite(r)
+    d("free", comp=c)
+
+
+@pytest.mark.parametrize("model", ["Sled", "Seat"])
+def test_crashsim_start_time_must_be_finite(extracted, model):
+    fmu = extracted[model]
+    d = driver(fmu)
+    c = instantiate(fmu)["comp"]
+    for bad in (math.nan, math.inf):
+        r = d("setup", comp=c, start=bad)
+        assert r["status"] == ERROR and "startTime" in text(r) and "not finite" in text(r), r
+    assert d("setup", comp=c, start=0.5)["status"] == OK
+    d("EnterInitializationMode", comp=c)
+    assert d("ExitInitializationMode", comp=c)["status"] == OK
+    assert d("step", comp=c, t=0.5, h=1e-3)["status"] == OK
+    d("free", comp=c)
+
+
 # ---- files the FMUs read: one line naming the file ---------------------------------------------
 def _init_error(fmu: Fmu, setup) -> str:
     d = driver(fmu)

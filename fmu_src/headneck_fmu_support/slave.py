@@ -614,10 +614,36 @@ class HeadNeckSlave(Fmi2Slave):
             self._unexpected("fmi2GetFMUstate", e)
             return {"invalid": f"fmi2GetFMUstate failed: {e}"}
 
-    def _set_fmu_state(self, state: dict) -> None:
+    _MODES = ("instantiated", "initialization", "step", "terminated")
+
+    def _state_problem(self, state) -> str | None:
+        """Why a state (from fmi2DeSerializeFMUstate: bytes from the host) is not one this FMU
+        would hold, or None: its values are checked as fmi2SetReal/SetString would check them."""
         if not isinstance(state, dict) or "invalid" in state or "mode" not in state:
-            why = state.get("invalid") if isinstance(state, dict) else "not a HeadNeck state"
-            self._report(runtime.ERROR, f"fmi2SetFMUstate: invalid state: {why}")
+            return state.get("invalid") if isinstance(state, dict) else "not a HeadNeck state"
+        try:
+            if state["mode"] not in self._MODES:
+                return f"mode {str(state['mode'])[:40]!r} is not one of {', '.join(self._MODES)}"
+            par, u = state["par"], state["u"]
+            if set(par) != set(self._par) or len(u) != len(self._u) or \
+                    set(state["strings"]) != set(self._str):
+                return "its parameters, inputs or strings are not this FMU's"
+            for k, v in [*par.items(), *((naming.INPUTS[i][0], x) for i, x in enumerate(u)),
+                         ("start_time", state["start_time"])]:
+                positive = k == "substep" or k.startswith("scale.")
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                        or (positive and not v > 0.0):
+                    return f"{k} = {str(v)[:40]} is not a finite number{' > 0' if positive else ''}"
+            if not all(isinstance(v, str) for v in state["strings"].values()):
+                return "a string parameter is not a string"
+        except (KeyError, TypeError, AttributeError) as e:
+            return f"malformed ({type(e).__name__}: {str(e)[:80]})"
+        return None
+
+    def _set_fmu_state(self, state: dict) -> None:
+        why = self._state_problem(state)
+        if why is not None:
+            self._report(runtime.ERROR, f"fmi2SetFMUstate: invalid state: {why}; nothing restored")
             return
         try:
             self._set_mode(state["mode"])
