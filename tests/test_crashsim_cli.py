@@ -142,3 +142,17 @@ def test_run_too_large_is_refused_up_front(fmus, tmp_path, opt, needle):
                                "--set", opt))
     assert needle in line and "euroncap-whiplash-low.toml" in line, line
     assert not out.exists()   # refused before anything was built
+
+
+def test_run_whose_records_are_too_large_is_refused_before_the_first_step(fmus, tmp_path):
+    """1,000,000 steps load (under the step limit) but their records would take ~9 GB: the
+    master refuses before stepping, and the run's files say why."""
+    out = tmp_path / "records"
+    r = cli("run", "euroncap-whiplash-low", "--out", str(out), "--no-plots",
+            "--set", "duration=10", "--set", "step=1e-5")
+    assert r.returncode == 1
+    line = r.stderr.strip().splitlines()[-1]
+    assert "needs 1e+06 steps" in line and "MB of records of" in line and "limit 2,000 MB" in line
+    s = json.loads((out / "summary.json").read_text())
+    assert "MB of records" in s["error"]["message"] and s["error"]["time"] == 0.0
+    assert (out / "units.csv").is_file()
