@@ -755,7 +755,9 @@ def test_documentation_lists_calls_states_and_errors(extracted):
         assert len(re.findall(r"<tr><td><code>fmi2", table)) == len(STANDARD)
         errors = doc[doc.index('<h2 id="errors">'):]
         for phrase in ("fmuResourceLocation", "instanceName", "not valid UTF-8", "already freed",
-                       "not allowed in the current state", "error (sticky"):
+                       "not allowed in the current state", "error (sticky",
+                       "an output that is NaN or infinite", "would not accept",
+                       "their sum is not a finite time"):
             assert phrase in errors, (fmu.id, phrase)
     with zipfile.ZipFile(extracted["HeadNeck"].path) as z:
         doc = z.read("documentation/index.html").decode()
