@@ -87,7 +87,8 @@ MAX_TABLE_BYTES = 16 * 1024 * 1024
 
 def _table_text(path):
     """The text of table_file: at most MAX_TABLE_BYTES, strict UTF-8 (a bad byte is named by
-    line and column); ValueError naming the file otherwise."""
+    line and column); ValueError naming the file otherwise. (headneck.schema.read_text's rules;
+    written again here because this FMU bundles no headneck: standard library only.)"""
     shown = _clip(path, 200)
     if os.path.isdir(path):
         raise ValueError(f"table_file {shown}: is a folder, not a CSV file")

@@ -521,6 +521,15 @@ def test_discard_then_retry_from_last_successful_time(extracted):
 
 
 # ---- outputs are finite whenever they are reported as valid ------------------------------------
+def initializing(fmu: Fmu, start: float = 0.0) -> tuple:
+    """(driver, component) of a new instance in initializationMode."""
+    d = driver(fmu)
+    c = instantiate(fmu)["comp"]
+    d("setup", comp=c, start=start)
+    d("EnterInitializationMode", comp=c)
+    return d, c
+
+
 def _finite(r) -> bool:
     return all(math.isfinite(v) for v in r["values"])
 
@@ -531,10 +540,7 @@ def test_non_finite_outputs_are_never_ok(extracted):
     outputs): every fmi2GetReal that reports fmi2OK now has finite outputs, else fmi2Error
     naming the output and the time, and the instance goes on once the input is sane."""
     hn = extracted["HeadNeck"]
-    d = driver(hn)
-    c = instantiate(hn)["comp"]
-    d("setup", comp=c)
-    d("EnterInitializationMode", comp=c)
+    d, c = initializing(hn)
     d("SetReal", comp=c, vrs=[hn.vr["impact.Fx"]], values=[1e308])
     r = d("GetReal", comp=c, vrs=hn.outputs)
     assert r["status"] == ERROR and "head.a_res" in text(r) and "is inf at t=0" in text(r), text(r)
@@ -563,25 +569,18 @@ def test_non_finite_outputs_are_never_ok(extracted):
     d("free", comp=c)
 
     sled = extracted["Sled"]
-    d = driver(sled)
-    c = instantiate(sled)["comp"]
-    d("setup", comp=c)
-    d("EnterInitializationMode", comp=c)
+    d, c = initializing(sled)
     d("SetReal", comp=c, vrs=[sled.vr["peak"]], values=[1e308])
     r = d("ExitInitializationMode", comp=c)
     assert r["status"] == ERROR and "non-finite sled velocity" in text(r), text(r)
     assert d("GetReal", comp=c, vrs=sled.outputs)["status"] == ERROR   # sticky
     d("free", comp=c)
     # time itself overflowing: refused, nothing changes
-    c = instantiate(sled)["comp"]
-    d("setup", comp=c, start=1e308)   # coasting since t = 0.1 s: x(1e308 s) overflows
-    d("EnterInitializationMode", comp=c)
+    d, c = initializing(sled, 1e308)   # coasting since t = 0.1 s: x(1e308 s) overflows
     r = d("ExitInitializationMode", comp=c)
     assert r["status"] == ERROR and "startTime = 1e+308 s" in text(r), text(r)
     d("free", comp=c)
-    c = instantiate(sled)["comp"]
-    d("setup", comp=c, start=1e306)
-    d("EnterInitializationMode", comp=c)
+    d, c = initializing(sled, 1e306)
     assert d("ExitInitializationMode", comp=c)["status"] == OK
     r = d("step", comp=c, t=1e306, h=1.7976931348623157e308)
     assert r["status"] == ERROR and "not a finite time" in text(r), text(r)
@@ -668,10 +667,7 @@ def test_crashsim_start_time_must_be_finite(extracted, model):
 
 # ---- files the FMUs read: one line naming the file ---------------------------------------------
 def _init_error(fmu: Fmu, setup) -> str:
-    d = driver(fmu)
-    c = instantiate(fmu)["comp"]
-    d("setup", comp=c)
-    d("EnterInitializationMode", comp=c)
+    d, c = initializing(fmu)
     setup(d, c)
     r = d("ExitInitializationMode", comp=c)
     d("free", comp=c)
