@@ -41,6 +41,8 @@
  *      host switched logging on (and the category matches, if it gave categories).
  *   7. After a fatal error pythonfmu has released the Python object; the shim then refuses
  *      every further call with fmi2Error instead of letting the host crash.
+ *   8. An output fmi2GetReal reports with fmi2OK or fmi2Warning is finite (finite_outputs): a
+ *      NaN or infinite output is fmi2Error naming it and the time, whatever produced it.
  *
  * Compile-time defines (set by the build): HN_LIBPYTHON, HN_LIBPYTHON_SONAME, HN_PYTHONHOME,
  * HN_INNER (file name of the pythonfmu binary next to this one), HN_MODEL_ID (modelIdentifier),
