@@ -34,9 +34,12 @@ ROM_MISSES: set[str] = {
 }
 
 
-def _mark(key, misses):
+def _mark(key: tuple, misses: set) -> object:
+    """The test case ``key`` (a tuple of its arguments), a strict xfail if it is in ``misses``
+    (pairs for the subject targets, names for the scenarios)."""
+    miss = (key if len(key) > 1 else key[0]) in misses
     return pytest.param(*key, marks=pytest.mark.xfail(strict=True, reason="known miss")) \
-        if key in misses else pytest.param(*key)
+        if miss else pytest.param(*key)
 
 
 @pytest.fixture(scope="module")
