@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from .report import Result
 
 if TYPE_CHECKING:  # the figures of recorded signals never load the model
-    from .model import Model
+    from ..mechanics.model import Model
 
 G0 = 9.80665  # m/s² per g (standard gravity)
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from .errors import ResourceLimitError, SimulationError
+from ..errors import ResourceLimitError, SimulationError
 
 #: Most RK steps one run may take (at about 20 µs a step, some 3 minutes of computing).
 MAX_STEPS: int = 10_000_000

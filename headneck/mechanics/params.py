@@ -16,12 +16,12 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Iterable, Mapping, NoReturn
 
-from . import schema as S
-from .errors import ParameterError
+from .. import schema as S
+from ..errors import ParameterError
 from .laws import OPTIONAL_CONSTANTS
 from .laws import TABLES as LAW_TABLES
 
-DEFAULT_FILE = Path(__file__).parent / "data" / "reber1979.toml"
+DEFAULT_FILE = Path(__file__).resolve().parents[1] / "data" / "reber1979.toml"
 
 # Physical bounds used by validation (SI). Wider than the paper's ranges on purpose: a user's
 # file may leave the paper's ranges, but not physics.

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .dynamics import N_INPUTS, Options, rhs
-from .errors import SimulationError
+from ..errors import SimulationError
 from .integrators import make_scratch
 from .model import Model
 

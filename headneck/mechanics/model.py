@@ -209,7 +209,7 @@ def compile_model(ps: ParameterSet) -> Model:
         fc_side[f, 0] = _side(L[0], L[1], U.mean(axis=0))   # upper surface lies on this side of lower line
         fc_side[f, 1] = _side(U[0], U[1], L.mean(axis=0))
         if _segments_intersect(U, L):
-            from .errors import ParameterError
+            from ..errors import ParameterError
             raise ParameterError(f"{ps.path}: facets {fa.kind}.{fa.name}: upper_surface/lower_surface: "
                                  "surfaces intersect in the initial posture (it must be unloaded)")
 

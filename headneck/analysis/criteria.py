@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from headneck.filters import cfc_filter
+from .filters import cfc_filter
 
 __all__ = [
     "G0",

@@ -12,13 +12,13 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .errors import SimulationError
+from ..errors import SimulationError
 from .dynamics import N_INPUTS, Options
 from .integrators import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, make_scratch, rk_adaptive, rk_steps
 from .limits import check_run
 from .model import DEFAULT_DT, Model  # noqa: F401  (re-exported)
 from .outputs import describe, evaluate, evaluate_series, layout, output_spec
-from .report import Result
+from ..analysis.report import Result
 
 INPUT_NAMES = ("torso.ax", "torso.az", "torso.alpha", "impact.Fx", "impact.Fz",
                "excitation.flexors", "excitation.extensors")
