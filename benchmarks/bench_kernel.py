@@ -6,7 +6,7 @@ stdout and writes it to ``benchmarks/results/kernel.json``.
 
 Measured, all in one warm process after one warm-up run unless stated:
 
-- ``rhs``: cost of one ``headneck.dynamics.rhs`` evaluation on a mid-run state with a
+- ``rhs``: cost of one ``headneck.mechanics.dynamics.rhs`` evaluation on a mid-run state with a
   Simulator's scratch arrays, timed two ways: inside a compiled loop (the kernel's own cost, as
   seen by ``rk_steps``) and as separate calls from Python (adds numba's dispatch overhead).
 - ``simulate``: wall time of ``headneck.simulate`` (inputs sampled at every stage, states
@@ -48,8 +48,8 @@ import json, os, sys, time
 t0 = time.perf_counter()
 import headneck
 from headneck import compile_model, load_parameters, simulate
-from headneck.integrators import rk_steps
-from headneck.outputs import evaluate
+from headneck.mechanics.integrators import rk_steps
+from headneck.mechanics.outputs import evaluate
 from headneck.scenarios import get_scenario
 t1 = time.perf_counter()
 kernels = {"rk_steps": rk_steps, "evaluate": evaluate}
@@ -115,9 +115,9 @@ def main(argv=None) -> int:
     from numba import njit
 
     from headneck import DEFAULT_DT, Simulator, compile_model, load_parameters, simulate
-    from headneck.dynamics import rhs
+    from headneck.mechanics.dynamics import rhs
     from headneck.scenarios import get_scenario
-    from headneck.simulator import N_INPUTS
+    from headneck.mechanics.simulator import N_INPUTS
 
     sc = get_scenario(SCENARIO)
     model = compile_model(load_parameters())

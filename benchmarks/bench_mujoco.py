@@ -44,7 +44,7 @@ SCENARIO = "nbdl-15g-1635"
 
 def linearized(model, e: int) -> tuple[float, float]:
     """(stiffness N/m, damping N s/m) of element e at rest (see the module docstring)."""
-    from headneck.laws import (C_HILL_AF, C_HILL_VMAX, C_LIG_A, C_LIG_B, C_LIG_BB, C_LIG_C,
+    from headneck.mechanics.laws import (C_HILL_AF, C_HILL_VMAX, C_LIG_A, C_LIG_B, C_LIG_BB, C_LIG_C,
                                LAW_DAMPER, LAW_HILL, LAW_LIGAMENT, LAW_MUSCLE, LAW_SPRING, LAW_TOE)
     A = model.arrays
     law, k, c, L0 = int(A.el_law[e]), float(A.el_k[e]), float(A.el_c[e]), float(A.el_L0[e])

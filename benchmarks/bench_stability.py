@@ -8,7 +8,7 @@ settled equilibrium):
 
 1. **Eigenvalues of the linearised system** at rest (the settled initial state) and at peak load
    (the states at 100, 120, 140 and 160 ms of a run at the set's step): a central-difference
-   Jacobian of ``headneck.dynamics.rhs`` (relative perturbation 1e-7 of each state, with the
+   Jacobian of ``headneck.mechanics.dynamics.rhs`` (relative perturbation 1e-7 of each state, with the
    inputs of that instant), then ``numpy.linalg.eigvals``. The prescribed base's rows (their
    accelerations are inputs) carry zero eigenvalues. Reported: the eigenvalue of largest
    modulus, the most negative real part, the largest imaginary part, and the **RK4 stability
@@ -90,10 +90,10 @@ def summarize(lams: np.ndarray) -> dict:
 
 def study(set_name: str, duration: float, convergence: bool) -> dict:
     from headneck import Simulator, compile_model, load_parameters, simulate
-    from headneck.dynamics import rhs
-    from headneck.reference import solve_reference
+    from headneck.mechanics.dynamics import rhs
+    from headneck.mechanics.reference import solve_reference
     from headneck.scenarios import get_scenario
-    from headneck.simulator import pad_inputs
+    from headneck.mechanics.simulator import pad_inputs
 
     sc = get_scenario(SCENARIO)
     model = compile_model(load_parameters(set_name))

@@ -12,7 +12,7 @@ machine hits both alike. Without it only the working tree is measured.
 Per parameter set, scenario nbdl-15g-1635 (299 ms, gravity on) and ewing-thomas-1972 (Run 3,
 0.25 s), measured in each process:
 
-- ``rhs_us``: one ``headneck.dynamics.rhs`` evaluation on a mid-run state, inside a compiled loop
+- ``rhs_us``: one ``headneck.mechanics.dynamics.rhs`` evaluation on a mid-run state, inside a compiled loop
   (process CPU time, which the load of a shared machine inflates less than wall time).
 - ``wall_per_sim_s``: ``headneck.simulate`` at the set's default step and method (1 ms records,
   main outputs), best of the process's runs, seconds of wall time per simulated second (and
@@ -53,9 +53,9 @@ import json, sys, time
 import numpy as np
 from numba import njit
 from headneck import compile_model, load_parameters, simulate, Simulator
-from headneck.dynamics import rhs
+from headneck.mechanics.dynamics import rhs
 from headneck.scenarios import get_scenario
-from headneck.simulator import pad_inputs
+from headneck.mechanics.simulator import pad_inputs
 set_name, scen, kw, runs, ref_file = sys.argv[1], sys.argv[2], json.loads(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
 sc = get_scenario(scen, **kw.get("scenario", {}))
 duration = kw.get("duration", sc.duration)
@@ -103,9 +103,9 @@ def reference(set_name: str, scen: str, kw: dict, path: Path) -> None:
     if path.is_file():
         return
     from headneck import Simulator, compile_model, load_parameters
-    from headneck.reference import solve_reference
+    from headneck.mechanics.reference import solve_reference
     from headneck.scenarios import get_scenario
-    from headneck.simulator import pad_inputs
+    from headneck.mechanics.simulator import pad_inputs
     sc = get_scenario(scen, **kw.get("scenario", {}))
     duration = kw.get("duration", sc.duration)
     model = compile_model(load_parameters(set_name))
@@ -132,7 +132,7 @@ def methods_study(repeat: int) -> dict:
     """Embedded pairs against RK4 at the default step, same process, alternated (see --methods)."""
     import time
     from headneck import compile_model, load_parameters, simulate
-    from headneck.integrators import METHODS
+    from headneck.mechanics.integrators import METHODS
     from headneck.scenarios import get_scenario
     sc = get_scenario("nbdl-15g-1635")
     model = compile_model(load_parameters("active"))

@@ -166,7 +166,7 @@ def requirements() -> str:
         if name.lower() in _REQ_NAMES:
             keep.append(d)
     lines = ["# Run-time requirements of HeadNeck.fmu (pythonfmu: `pythonfmu deploy -f HeadNeck.fmu`).",
-             "# numpy and numba are used on every step; scipy only by headneck.filters.",
+             "# numpy and numba are used on every step; scipy only by headneck.analysis.filters.",
              "# The headneck package itself is bundled in resources/headneck_fmu_support/headneck."]
     return "\n".join(lines + keep) + "\n"
 
@@ -445,7 +445,8 @@ def parameter_sources(hn) -> list[tuple[str, str, str]]:
                 label = v.get("name", i) if isinstance(v, dict) else i
                 walk(v, f"{path}[{label}]")
 
-    walk(hn.params.to_dict(ps), "")
+    params = importlib.import_module(f"{hn.__name__}.mechanics.params")
+    walk(params.to_dict(ps), "")
     return rows
 
 

@@ -1,17 +1,17 @@
 """crashsim's part of the run report: what it tabulates, NIC's end, and the figures.
 
-The files and the printed summary are headneck's run report (:mod:`headneck.report`, shared with
+The files and the printed summary are headneck's run report (:mod:`headneck.analysis.report`, shared with
 ``headneck run``) with :data:`REPORT`: the main outputs of the co-simulation record, the
 HeadNeck signals under the ``HeadNeck.`` prefix, NIC in the ``whiplash`` group, and criteria at a
 record step too coarse for their SAE J211 CFC filter computed unfiltered (said so in a note).
-Criteria (headneck.criteria on HeadNeck.fmu's outputs): HIC15/HIC36 from head.ax/az (CFC 1000),
+Criteria (headneck.analysis.criteria on HeadNeck.fmu's outputs): HIC15/HIC36 from head.ax/az (CFC 1000),
 Nij (Hybrid III 50th male), Nkm and neck peak forces from neck.upper.Fx/Fz/My (CFC 600), NIC from
 t1.ax and head.ax (CFC 60) up to the end of head-restraint contact (Seat.hr.contact) when there
 was contact, else over the whole record.
 
 Everything here works on the recorded signals alone: the figures, peaks and criteria of a run
 come from the FMUs' outputs (the deformed spine from HeadNeck.fmu's segment poses
-``seg.<segment>.x/z/theta``, headneck.plotting.plot_spine_poses), never from the headneck
+``seg.<segment>.x/z/theta``, headneck.analysis.plotting.plot_spine_poses), never from the headneck
 library's model, so that a swapped HeadNeck.fmu is drawn and judged as it ran.
 """
 from __future__ import annotations
@@ -22,8 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from headneck.report import ReportSpec, Result
-from headneck.report import criteria as _criteria
+from headneck.analysis.report import ReportSpec, Result
+from headneck.analysis.report import criteria as _criteria
 
 G0 = 9.80665
 HN = "HeadNeck."
@@ -70,7 +70,7 @@ def criteria(r: Result) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------------------
 def _hn_result(r: Result) -> Result:
-    """A headneck Result of the HeadNeck columns alone, prefix removed (for headneck.plotting);
+    """A headneck Result of the HeadNeck columns alone, prefix removed (for headneck.analysis.plotting);
     its inputs are the recorded HeadNeck inputs (row n+1 holds those of step n)."""
     names = [n[len(HN):] for n in r.names if n.startswith(HN)]
     cols = [i for i, n in enumerate(r.names) if n.startswith(HN)]
@@ -126,7 +126,7 @@ def _columns(r: Result, cols) -> list[str]:
 
 def plot_panels(r: Result, key: str, name: str, path: Path) -> Path:
     """One of PANEL_FIGURES against time (ms), in the panels' display units."""
-    from headneck import plotting
+    from headneck.analysis import plotting
     title, (rows, ncol), (w, h), panels = PANEL_FIGURES[key]
     fig = plotting.new_figure(w, h)
     axs = np.atleast_1d(fig.subplots(rows, ncol, sharex=True)).reshape(rows, ncol)
@@ -155,7 +155,7 @@ def plot_spine(r: Result, name: str, times: list[float] | None, path: Path) -> P
     """The deformed spine at the given times from HeadNeck.fmu's recorded segment poses
     (``HeadNeck.seg.<segment>.x/z/theta``; a HeadNeck FMU without them: ValueError, which the
     report turns into a note)."""
-    from headneck import plotting
+    from headneck.analysis import plotting
     hr = _hn_result(r)
     try:
         plotting.segment_poses(hr)
@@ -166,10 +166,10 @@ def plot_spine(r: Result, name: str, times: list[float] | None, path: Path) -> P
 
 
 def figure_jobs(r: Result, scenario, out: Path) -> list:
-    """The figure jobs of a run (headneck.plotjobs): head kinematics, neck loads, tissue loads,
+    """The figure jobs of a run (headneck.analysis.plotjobs): head kinematics, neck loads, tissue loads,
     sled and seat, deformed spine."""
     here = "crashsim.analysis"
-    jobs = [("head_kinematics", "headneck.plotting:plot_head_kinematics",
+    jobs = [("head_kinematics", "headneck.analysis.plotting:plot_head_kinematics",
              (_hn_result(r), None, out / "head_kinematics.png"),
              {"title": f"{scenario.name}: head kinematics"})]
     jobs += [(key, f"{here}:plot_panels", (r, key, scenario.name, out / f"{key}.png"), {})

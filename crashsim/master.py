@@ -34,7 +34,7 @@ Master inputs (``Signal``): tabulated time series set on FMU inputs at every com
 FMU errors: any FMI call that returns fmi2Discard, fmi2Error or fmi2Fatal stops the run with a
 one-line message naming the instance, the FMI function and the time, plus the FMU's last logged
 message; the rows recorded until then are kept (``Result.error`` and ``Result.error_time``;
-the record is headneck's one result type, :class:`headneck.report.Result`).
+the record is headneck's one result type, :class:`headneck.analysis.report.Result`).
 """
 from __future__ import annotations
 
@@ -49,7 +49,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from headneck.report import Result
+from headneck.analysis.report import Result
 
 ALGORITHMS = ("gauss-seidel", "jacobi")
 LOOP_MODES = ("delay", "iterate")

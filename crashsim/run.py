@@ -5,7 +5,7 @@ import time as _time
 from pathlib import Path
 from typing import Callable
 
-from headneck.report import Result, print_summary, write_report
+from headneck.analysis.report import Result, print_summary, write_report
 
 from . import analysis
 from .master import Master
@@ -38,8 +38,8 @@ def run_scenario(sc: Scenario, out: Path, progress: bool = True, plots: bool = T
     """Simulate, write results.csv, units.csv, the figures and summary.json (headneck's run
     report, :data:`crashsim.analysis.REPORT`); returns the summary. A failed run writes what it
     recorded and its error record. The figures are drawn by helper processes that import
-    matplotlib while the FMUs run (headneck.plotjobs)."""
-    from headneck.plotjobs import PlotWorkers
+    matplotlib while the FMUs run (headneck.analysis.plotjobs)."""
+    from headneck.analysis.plotjobs import PlotWorkers
     with PlotWorkers(n=2 if plots else 0) as workers:
         t0 = _time.perf_counter()
         r, _ = simulate(sc, progress, fmus)

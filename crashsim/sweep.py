@@ -218,7 +218,7 @@ def run_sweep(sweep: dict, out: Path, workers: int | None = None, dask_address: 
     done = _finished(out, sweep) if resume else {}
     (out / META).write_text(json.dumps(_identity(sweep)) + "\n", encoding="utf-8")
     # the stream anew with the rows kept (a line an interruption cut short is dropped)
-    from headneck.serialize import jsonable
+    from headneck.analysis.serialize import jsonable
     (out / STREAM).write_text("".join(json.dumps(jsonable(done[i])) + "\n" for i in sorted(done)),
                               encoding="utf-8")
     todo = [i for i in range(len(cases)) if i not in done]
@@ -290,7 +290,7 @@ def run_sweep(sweep: dict, out: Path, workers: int | None = None, dask_address: 
            "processes": sorted({r.get("pid") for r in new_rows}),
            "failed": sum(bool(r["error"]) for r in table), "table": str(p),
            "stream": str(out / STREAM)}
-    from headneck.serialize import jsonable
+    from headneck.analysis.serialize import jsonable
     (out / "sweep.json").write_text(json.dumps(jsonable({**res, "rows": table}), indent=1) + "\n")
     echo(f"sweep {Path(sweep['path']).name}: {len(new_rows)} cases of {sweep['scenario']} run on "
          f"{backend} in {wall:.1f} s ({res['cases_per_minute']:.1f} cases/min, "

@@ -4,7 +4,7 @@
 
 Same as ``crashsim run SCENARIO`` without the files: crashsim.scenario.load_scenario builds the
 system (FMUs from build/out or $CRASHSIM_FMU_DIR), crashsim.run.simulate co-simulates it,
-crashsim.analysis.criteria evaluates headneck.criteria on the HeadNeck outputs.
+crashsim.analysis.criteria evaluates headneck.analysis.criteria on the HeadNeck outputs.
 """
 import math
 import os

@@ -9,11 +9,11 @@
   and strain;
 - ``units.csv``: ``name,unit`` for every column of results.csv (SI);
 - ``summary.json``: the run's settings, peaks of the main outputs with their times and the
-  injury criteria of :mod:`headneck.criteria` (each criterion guarded: a failure is stored as an
+  injury criteria of :mod:`headneck.analysis.criteria` (each criterion guarded: a failure is stored as an
   ``{"error": "..."}`` entry, never raised);
-- ``head_kinematics.png`` and ``spine.png`` (:mod:`headneck.plotting`).
+- ``head_kinematics.png`` and ``spine.png`` (:mod:`headneck.analysis.plotting`).
 
-The files and the printed summary come from :mod:`headneck.report`, shared with ``crashsim run``.
+The files and the printed summary come from :mod:`headneck.analysis.report`, shared with ``crashsim run``.
 A run that diverges writes results.csv, units.csv and summary.json (whose ``error`` records the
 message, the time and the last good state) and then fails. Errors of headneck (unknown scenario,
 bad parameter file or option, failed integration) are printed as one line
@@ -34,10 +34,10 @@ from typing import Any, Sequence
 
 from . import __version__
 from .errors import HeadneckError, SimulationError
-from .params import builtin_sets
-from .report import ReportSpec, print_summary
+from .mechanics.params import builtin_sets
+from .analysis.report import ReportSpec, print_summary
 from .scenarios import G0, get_scenario, list_scenarios, scenario_params
-from .model import DEFAULT_DT
+from .mechanics.model import DEFAULT_DT
 
 PROG = "headneck"
 #: Default recording interval, s: fine enough for the CFC 1000 filter of HIC (corner 2077.5 Hz
@@ -181,19 +181,19 @@ def _fmt_param(v: Any) -> str:
 
 
 def cmd_run(args) -> int:
-    """Simulate, then write the report (headneck.report) and the figures, drawn meanwhile by a
-    helper process (headneck.plotjobs); a failed run writes what it recorded and its error
+    """Simulate, then write the report (headneck.analysis.report) and the figures, drawn meanwhile by a
+    helper process (headneck.analysis.plotjobs); a failed run writes what it recorded and its error
     record, then fails with one line."""
-    from .plotjobs import PlotWorkers
+    from .analysis.plotjobs import PlotWorkers
     with PlotWorkers(n=1) as workers:   # importing matplotlib overlaps the simulation
         return _run(args, workers)
 
 
 def _run(args, workers) -> int:
-    from .model import compile_model
-    from .params import load_parameters, parse_scale_option
-    from .report import write_report
-    from .simulator import simulate
+    from .mechanics.model import compile_model
+    from .mechanics.params import load_parameters, parse_scale_option
+    from .analysis.report import write_report
+    from .mechanics.simulator import simulate
     setp = parse_set_options(args.set_)
     scenario = get_scenario(args.scenario, args.data_dir, **setp)
     options = {**{g: True for g in args.with_}, **{g: False for g in args.without}}
@@ -253,9 +253,9 @@ def _figure_jobs(result, model, scenario, out: Path) -> list:
     """head_kinematics.png (with the NBDL reference where there is one) and spine.png."""
     ref = scenario.reference if hasattr(scenario.reference, "head_rot") else None
     title = {"title": scenario.name}
-    return [("head_kinematics", "headneck.plotting:plot_head_kinematics",
+    return [("head_kinematics", "headneck.analysis.plotting:plot_head_kinematics",
              (result, model, out / "head_kinematics.png"), {"reference": ref, **title}),
-            ("spine", "headneck.plotting:plot_spine", (result, model, out / "spine.png"), title)]
+            ("spine", "headneck.analysis.plotting:plot_spine", (result, model, out / "spine.png"), title)]
 
 
 def _header(s: dict) -> list[str]:

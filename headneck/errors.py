@@ -18,4 +18,4 @@ class ScenarioError(HeadneckError):
 
 
 class ResourceLimitError(HeadneckError):
-    """A run would exceed a stated bound of headneck.limits (steps, memory); nothing was run."""
+    """A run would exceed a stated bound of headneck.mechanics.limits (steps, memory); nothing was run."""

@@ -1,6 +1,6 @@
 """Reading files nobody vetted: bounded sizes, strict UTF-8, bounded nesting, a declarative schema.
 
-Every loader of headneck (parameter files in :mod:`headneck.params`, NBDL CSVs in
+Every loader of headneck (parameter files in :mod:`headneck.mechanics.params`, NBDL CSVs in
 :mod:`headneck.nbdl`) reads through this module, so a malformed file always ends in the
 project's own error (:class:`~headneck.errors.HeadneckError` subclass chosen by the caller) with
 one line naming the file and, where there is one, the line, column, element and field. Nothing

@@ -35,7 +35,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from headneck import compile_model, load_parameters
-from headneck.params import DEFAULT_FILE
+from headneck.mechanics.params import DEFAULT_FILE
 
 #: Fixtures that build or load FMUs: a test that uses one is marked ``fmu``.
 FMU_FIXTURES = {"fmu", "fmu_tools", "fmus", "crashsim_run"}
@@ -69,7 +69,7 @@ def damped_model():
     section 7): the model class with enough damping for a step-converged solution, for the
     numerical verification (the replica's own paper-range dashpots leave its contact spikes
     unconverged, as the paper's Fig. 12 shows them)."""
-    from headneck.params import scale
+    from headneck.mechanics.params import scale
     ps = load_parameters(None, {"endplate_contact": True, "thorax_springs": True,
                                 "chin_chest_contact": True})
     return compile_model(scale(ps, "dampers", "damping", 1000.0 / 3.0))

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from headneck import Simulator, compile_model, load_parameters, simulate
-from headneck.elements import hill_force_velocity, hill_tension, toe_linear_force
-from headneck.laws import C_HILL_AF, C_HILL_FLEN, C_TAU_ACT, C_DELAY, C_ONSET_FILTER, C_ONSET_ACCEL
+from headneck.mechanics.elements import hill_force_velocity, hill_tension, toe_linear_force
+from headneck.mechanics.laws import C_HILL_AF, C_HILL_FLEN, C_TAU_ACT, C_DELAY, C_ONSET_FILTER, C_ONSET_ACCEL
 
 G = 9.80665
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from headneck import Simulator, compile_model, simulate
-from headneck.dynamics import N_INPUTS
-from headneck.integrators import BS3, DOPRI5, METHODS, RK4, rk_step, rk_steps
-from headneck.reference import solve_reference
+from headneck.mechanics.dynamics import N_INPUTS
+from headneck.mechanics.integrators import BS3, DOPRI5, METHODS, RK4, rk_step, rk_steps
+from headneck.mechanics.reference import solve_reference
 from headneck.scenarios import get_scenario
 
 PAIRS = (BS3, DOPRI5)
@@ -60,7 +60,7 @@ def test_pair_fixed_step_order(params, T):
     V0 = rng.normal(0, 0.1, 3 * m.n_segments)
     sim = Simulator(m, base="free")
     s = len(T.b)
-    from headneck.dynamics import make_scratch
+    from headneck.mechanics.dynamics import make_scratch
     S = make_scratch(m.arrays, s)
 
     def run(dt, T_end=0.02):
@@ -87,7 +87,7 @@ def test_embedded_estimate_scales_as_local_error(params, T):
     sim = Simulator(m, base="free")
     y0 = sim.initial_state()
     y0[3 * m.n_segments:6 * m.n_segments] = rng.normal(0, 0.3, 3 * m.n_segments)
-    from headneck.dynamics import make_scratch
+    from headneck.mechanics.dynamics import make_scratch
     S = make_scratch(m.arrays, len(T.b))
     U = np.zeros((len(T.b), N_INPUTS))
 

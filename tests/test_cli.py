@@ -166,7 +166,7 @@ def test_scale_option_is_applied(tmp_path, params) -> None:
     """--scale changes the physics: the run equals the library run of the scaled set and
     differs from the unscaled one (twice the muscle area: half the muscle stress at the same
     tension, and stiffer muscles)."""
-    from headneck.params import scale
+    from headneck.mechanics.params import scale
     a, b = tmp_path / "plain", tmp_path / "scaled"
     assert main(["run", "landkof-1976", "--set", SHORT, "--out", str(a), "-q"]) == 0
     assert main(["run", "landkof-1976", "--set", SHORT, "--scale", "muscles.area=2",

@@ -1,4 +1,4 @@
-"""The contact law (headneck.facets, docs/model.md section 4): the paper's penetration where one
+"""The contact law (headneck.mechanics.facets, docs/model.md section 4): the paper's penetration where one
 end point qualifies, a force continuous in the state through every switching point, and the
 pedicle stiffness against an independent Castigliano computation."""
 import math
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from headneck.dynamics import make_scratch
-from headneck.facets import NORM_P, facet_forces, pair_contact
-from headneck.model import pedicle_stiffness
+from headneck.mechanics.dynamics import make_scratch
+from headneck.mechanics.facets import NORM_P, facet_forces, pair_contact
+from headneck.mechanics.model import pedicle_stiffness
 
 MM = 1e-3
 

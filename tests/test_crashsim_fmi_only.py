@@ -15,15 +15,22 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: headneck modules crashsim may import: they work on recorded signals (the run report, the
-#: criteria and their filters, the figures of results) or are the built-in inputs (scenarios,
-#: NBDL data) and errors; never the model (params, model, kernels, simulator, outputs).
-ALLOWED = {"headneck", "headneck.report", "headneck.criteria", "headneck.filters",
-           "headneck.plotting", "headneck.plotjobs", "headneck.serialize", "headneck.errors",
-           "headneck.scenarios", "headneck.nbdl"}
-MODEL_MODULES = ("headneck.params", "headneck.model", "headneck.kinematics", "headneck.elements",
-                 "headneck.facets", "headneck.dynamics", "headneck.integrators",
-                 "headneck.simulator", "headneck.outputs")
+#: headneck modules crashsim may import: the analysis room (recorded signals: the run report,
+#: the criteria and their filters, the figures of results, JSON), the built-in inputs
+#: (scenarios, NBDL data) and errors; never the mechanics room (params, model, kernels,
+#: simulator, outputs).
+ALLOWED_ROOMS = ("headneck.analysis",)
+ALLOWED = {"headneck", "headneck.analysis", "headneck.errors", "headneck.scenarios", "headneck.nbdl"}
+MODEL_ROOM = "headneck.mechanics"
+#: The analysis modules the import test loads (every module of the room).
+ANALYSIS = tuple(f"headneck.analysis.{f.stem}" for f in sorted((ROOT / "headneck" / "analysis").glob("*.py"))
+                 if f.stem != "__init__")
+
+
+def _allowed(name: str) -> bool:
+    return name in ALLOWED or name.startswith(tuple(r + "." for r in ALLOWED_ROOMS))
+
+
 #: The swapped FMU's parameter file: reber1979 with a heavier head whose CG sits 10 mm higher.
 HEAD_CG = "cg = {value = [-0.001350, 0.238176]"
 HEAD_CG_SWAPPED = "cg = {value = [-0.001350, 0.248176]"
@@ -48,7 +55,8 @@ def _imports(path: Path) -> set[str]:
 
 def test_crashsim_imports_only_the_signal_pieces_of_headneck():
     used = {f.name: _imports(f) for f in sorted((ROOT / "crashsim").glob("*.py"))}
-    bad = {f: sorted(n - ALLOWED) for f, n in used.items() if n - ALLOWED}
+    bad = {f: sorted(m for m in n if not _allowed(m)) for f, n in used.items()
+           if not all(_allowed(m) for m in n)}
     assert not bad, f"crashsim imports headneck's model: {bad} (docs/architecture.md, the rule)"
     assert any(used.values())  # the scan sees imports at all
 
@@ -56,8 +64,8 @@ def test_crashsim_imports_only_the_signal_pieces_of_headneck():
 @pytest.mark.slow
 def test_allowed_pieces_do_not_load_the_model():
     code = ("import sys, importlib\n"
-            f"for m in {sorted(ALLOWED)!r}: importlib.import_module(m)\n"
-            f"print([m for m in {MODEL_MODULES!r} if m in sys.modules] + "
+            f"for m in {sorted(ALLOWED) + list(ANALYSIS)!r}: importlib.import_module(m)\n"
+            f"print(sorted(m for m in sys.modules if m.startswith({MODEL_ROOM!r})) + "
             "[m for m in ('numba',) if m in sys.modules])")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
@@ -71,13 +79,13 @@ def test_a_crashsim_run_loads_no_headneck_model_and_the_fmu_its_own(fmus):
             "from crashsim.run import simulate\nfrom crashsim.scenario import load_scenario\n"
             "r, _ = simulate(load_scenario('euroncap-whiplash-medium', {'duration': 0.01}))\n"
             "assert r.error is None, r.error\n"
-            f"print([m for m in {MODEL_MODULES!r} if m in sys.modules])\n"
-            "print(sys.modules['headneck_fmu_support.headneck.simulator'].__file__)")
+            f"print(sorted(m for m in sys.modules if m.startswith({MODEL_ROOM!r})))\n"
+            "print(sys.modules['headneck_fmu_support.headneck.mechanics.simulator'].__file__)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-3000:]
     loaded, sim_file = r.stdout.strip().splitlines()[-2:]
     assert loaded == "[]"
-    assert "resources/headneck_fmu_support/headneck/simulator.py" in sim_file
+    assert "resources/headneck_fmu_support/headneck/mechanics/simulator.py" in sim_file
     assert not sim_file.startswith(str(ROOT / "headneck"))
 
 
@@ -160,8 +168,8 @@ def _replay(fmu: Path, header: list[str], values: np.ndarray, tmp: Path) -> tupl
 @pytest.mark.slow
 def test_crashsim_runs_reports_and_draws_a_swapped_headneck_fmu(fmus, swapped, tmp_path):
     from crashsim.analysis import _hn_result
-    from headneck.plotting import pose_geometry, segment_poses
-    from headneck.report import Result
+    from headneck.analysis.plotting import pose_geometry, segment_poses
+    from headneck.analysis.report import Result
     runs = {}
     for key, fmu in (("default", fmus / "HeadNeck.fmu"), ("swapped", swapped)):
         s, header, values = _cli_run(tmp_path / key, fmu)
@@ -217,14 +225,14 @@ def test_two_headneck_fmus_in_one_process_keep_their_own_parameters(fmus, swappe
 
 # ---- the spine from poses alone ---------------------------------------------------------------
 def _pose_result(poses: np.ndarray, segs: list[str]):
-    from headneck.report import Result
+    from headneck.analysis.report import Result
     names = tuple(f"seg.{s}.{q}" for s in segs for q in ("x", "z", "theta"))
     values = poses.reshape(len(poses), -1)
     return Result(np.arange(len(poses)) * 1e-3, values, names, ("m", "m", "rad") * len(segs))
 
 
 def test_pose_geometry_bones_join_at_the_start_and_follow_each_segment():
-    from headneck.plotting import pose_geometry, segment_poses
+    from headneck.analysis.plotting import pose_geometry, segment_poses
     segs = ["T3", "T1", "C4", "head"]
     p0 = np.array([[-0.05, 0.0, 0.0], [-0.04, 0.05, 0.01], [-0.03, 0.12, -0.02], [0.0, 0.24, 0.03]])
     p1 = p0.copy()
@@ -245,8 +253,8 @@ def test_pose_geometry_bones_join_at_the_start_and_follow_each_segment():
 
 
 def test_plot_spine_poses_writes_a_figure_and_names_what_is_missing(tmp_path):
-    from headneck.plotting import plot_spine_poses, segment_poses
-    from headneck.report import Result
+    from headneck.analysis.plotting import plot_spine_poses, segment_poses
+    from headneck.analysis.report import Result
     p = np.array([[[-0.05, 0.0, 0.0], [-0.04, 0.05, 0.0], [0.0, 0.24, 0.0]]] * 3)
     path = plot_spine_poses(_pose_result(p, ["T3", "C1", "head"]), tmp_path / "spine.png")
     assert path.stat().st_size > 0

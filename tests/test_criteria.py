@@ -1,4 +1,4 @@
-"""Tests of headneck.criteria against cases computed by hand or in closed form."""
+"""Tests of headneck.analysis.criteria against cases computed by hand or in closed form."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq, minimize_scalar
 
-from headneck import criteria
-from headneck.criteria import (
+from headneck.analysis import criteria
+from headneck.analysis.criteria import (
     G0,
     H3_05F,
     H3_50M,

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from headneck import compile_model, load_parameters
-from headneck.dynamics import activation_rates, make_scratch, Options
-from headneck.elements import element_forces, path_length
-from headneck.energy import element_paths
-from headneck.facets import facet_forces
-from headneck.laws import (C_CONTACT_ALPHA, C_DELAY, C_FEEDBACK_RATE, C_TAU_ACT, C_TAU_DEACT,
+from headneck.mechanics.dynamics import activation_rates, make_scratch, Options
+from headneck.mechanics.elements import element_forces, path_length
+from headneck.mechanics.energy import element_paths
+from headneck.mechanics.facets import facet_forces
+from headneck.mechanics.laws import (C_CONTACT_ALPHA, C_DELAY, C_FEEDBACK_RATE, C_TAU_ACT, C_TAU_DEACT,
                            LAW_SPRING)
 
 MM = 1e-3

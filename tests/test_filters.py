@@ -1,11 +1,11 @@
-"""Tests of headneck.filters: SAE J211-1 CFC filter, differentiate, integrate."""
+"""Tests of headneck.analysis.filters: SAE J211-1 CFC filter, differentiate, integrate."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from headneck.filters import cfc_filter, differentiate, integrate
+from headneck.analysis.filters import cfc_filter, differentiate, integrate
 
 CLASSES = (60, 180, 600, 1000)
 
@@ -162,7 +162,7 @@ def test_equals_scipy_lfilter_bit_for_bit() -> None:
     lfilter_zi's start: forward and backward passes equal scipy's exactly, 1-D and 2-D."""
     from scipy.signal import lfilter, lfilter_zi
 
-    from headneck.filters import _extend_by_point_reflection, _extension_length, j211_coefficients
+    from headneck.analysis.filters import _extend_by_point_reflection, _extension_length, j211_coefficients
 
     rng = np.random.default_rng(7)
     for n, m, dt, cfc in ((3, 1, 1e-4, 60), (50, 2, 1e-4, 180), (2991, 3, 1e-4, 1000),

@@ -120,13 +120,13 @@ def test_documentation_requirements_and_bundled_library(fmu):
     for f in ("binaries/linux64/HeadNeck.so", "binaries/linux64/HeadNeck_pythonfmu.so",
               "resources/headneck_fmu.py", "resources/headneck_fmu_support/slave.py",
               "resources/headneck_fmu_support/manifest.json", "resources/headneck_fmu_support/headneck/__init__.py",
-              "resources/headneck_fmu_support/headneck/simulator.py",
+              "resources/headneck_fmu_support/headneck/mechanics/simulator.py",
               "resources/headneck_fmu_support/headneck/data/reber1979.toml",
               "resources/slavemodule.txt"):
         assert f in files, f
     # no bytecode; only the numba cache of the bundled headneck (compiled at build time)
     cached = [f for f in files if "__pycache__" in f]
-    assert cached and all(f.startswith("resources/headneck_fmu_support/headneck/__pycache__/") and
+    assert cached and all("/__pycache__/" in f and f.startswith("resources/headneck_fmu_support/headneck/") and
                           f.endswith((".nbi", ".nbc")) for f in cached), cached
     for name in ("numpy", "scipy", "numba"):
         assert any(line.startswith(name) for line in req.splitlines()), name

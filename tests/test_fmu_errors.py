@@ -94,7 +94,7 @@ def test_missing_parameter_file(fmu, tmp_path, fmu_tools):
 
 
 def test_invalid_parameter_file_names_file_element_and_field(fmu, tmp_path, fmu_tools):
-    from headneck.params import DEFAULT_FILE
+    from headneck.mechanics.params import DEFAULT_FILE
     text = Path(DEFAULT_FILE).read_text()
     # make the first segment's mass negative
     bad_text, n = re.subn(r"(mass = \{value = )1\.86", r"\g<1>-1.86", text, count=1)

@@ -166,9 +166,9 @@ def test_shared_input_output_block_semantics(fmu, fmu_tools):
 
 
 def test_scale_parameters_equal_library_scaling(fmu, fmu_tools):
-    """scale.* go through headneck.params.scale: the FMU equals the library on the scaled set."""
+    """scale.* go through headneck.mechanics.params.scale: the FMU equals the library on the scaled set."""
     from headneck import compile_model, load_parameters
-    from headneck.params import scale
+    from headneck.mechanics.params import scale
     ps = load_parameters()
     ps = scale(ps, "muscles", "area", 1.5)
     ps = scale(ps, "springs", "stiffness", 0.7, structure="disk")

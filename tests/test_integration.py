@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from headneck import DEFAULT_DT, Simulator, compile_model, simulate
-from headneck.integrators import RK4
-from headneck.reference import solve_reference
+from headneck.mechanics.integrators import RK4
+from headneck.mechanics.reference import solve_reference
 from headneck.scenarios import get_scenario
 
 

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from headneck import Simulator
-from headneck.outputs import evaluate, evaluate_series, output_spec
+from headneck.mechanics.outputs import evaluate, evaluate_series, output_spec
 from headneck.scenarios import get_scenario
-from headneck.simulator import pad_inputs
+from headneck.mechanics.simulator import pad_inputs
 
 
 @pytest.fixture(scope="module")

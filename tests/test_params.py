@@ -9,7 +9,7 @@ import pytest
 import sys
 
 from headneck import ParameterError, compile_model, load_parameters
-from headneck.params import DEFAULT_FILE, parse_parameters, parse_scale_option, scale
+from headneck.mechanics.params import DEFAULT_FILE, parse_parameters, parse_scale_option, scale
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -76,7 +76,7 @@ def test_values_inside_paper_ranges(params):
 def test_paper_stress_strain_points_reproduced_by_the_laws(params):
     """Fig. 16: 10 MPa at strain 3.5 (ligament law); Fig. 17: 4 MPa at strain 1.1 (muscle spring),
     each to 1 %, with one reading of both Table 1 brackets (stress in Pa, area in m^2)."""
-    from headneck.elements import ligament_stress, muscle_spring_stress
+    from headneck.mechanics.elements import ligament_stress, muscle_spring_stress
     lig, mus = params.laws["ligament"], params.laws["muscle"]
     s16 = ligament_stress(3.5, lig["a"].value, lig["b"].value, lig["B"].value, lig["c"].value)
     s17 = muscle_spring_stress(1.1, mus["k"].value, mus["c"].value)
@@ -249,7 +249,7 @@ def test_file_errors(tmp_path):
 
 
 def test_user_file_roundtrip(tmp_path, params):
-    from headneck.params import DEFAULT_FILE
+    from headneck.mechanics.params import DEFAULT_FILE
     p = tmp_path / "mine.toml"
     p.write_text(DEFAULT_FILE.read_text().replace("value = 3.454,", "value = 4.5,"))
     mine = load_parameters(p)

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from headneck import SimulationError, Simulator, compile_model, load_parameters, simulate
-from headneck.elements import element_tension
-from headneck.facets import NORM_P
-from headneck.energy import elastic_energy, kinetic_energy
-from headneck.model import LAW_LIGAMENT, LAW_MUSCLE, LAW_SPRING
+from headneck.mechanics.elements import element_tension
+from headneck.mechanics.facets import NORM_P
+from headneck.mechanics.energy import elastic_energy, kinetic_energy
+from headneck.mechanics.model import LAW_LIGAMENT, LAW_MUSCLE, LAW_SPRING
 from headneck.scenarios import get_scenario
 
 ZERO = np.zeros(5)
@@ -127,8 +127,8 @@ def test_no_compression_in_run(model):
 
 def facet_depths(model, states, k_scale=1.0):
     """Contact penetration δ (m) of every pair at each state."""
-    from headneck.dynamics import make_scratch
-    from headneck.facets import facet_forces
+    from headneck.mechanics.dynamics import make_scratch
+    from headneck.mechanics.facets import facet_forces
     A = model.arrays._replace(fc_k=model.arrays.fc_k * k_scale)
     S = make_scratch(A, 1)
     out = []

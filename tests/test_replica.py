@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from headneck import tissue
+from headneck.analysis import tissue
 from headneck.validation import generate_report, replica
 
 

@@ -1,5 +1,5 @@
-"""The run report (headneck.report) on synthetic and short real records, and the figure helpers
-(headneck.plotjobs): peaks, guarded criteria and their coarse-step policies, the error record of
+"""The run report (headneck.analysis.report) on synthetic and short real records, and the figure helpers
+(headneck.analysis.plotjobs): peaks, guarded criteria and their coarse-step policies, the error record of
 a failed run, the files, and figures drawn in a helper process equal to those drawn here."""
 from __future__ import annotations
 
@@ -11,9 +11,10 @@ import sys
 import numpy as np
 import pytest
 
-from headneck import plotjobs, simulate
-from headneck.plotjobs import PlotWorkers, run_jobs
-from headneck.report import (ReportSpec, Result, criteria, error_record, peaks, write_report,
+from headneck import simulate
+from headneck.analysis import plotjobs
+from headneck.analysis.plotjobs import PlotWorkers, run_jobs
+from headneck.analysis.report import (ReportSpec, Result, criteria, error_record, peaks, write_report,
                              summary_lines)
 from headneck.scenarios import get_scenario
 
@@ -99,10 +100,10 @@ def test_figures_from_a_helper_process_equal_those_drawn_here(tmp_path, model, m
     r = simulate(model, sc.inputs, sc.duration, record_dt=1e-4, impact_point=sc.impact_point)
 
     def jobs(folder):
-        return [("head_kinematics", "headneck.plotting:plot_head_kinematics",
+        return [("head_kinematics", "headneck.analysis.plotting:plot_head_kinematics",
                  (r, model, folder / "head_kinematics.png"), {"title": "t"}),
-                ("spine", "headneck.plotting:plot_spine", (r, model, folder / "spine.png"), {}),
-                ("broken", "headneck.plotting:no_such_figure", (), {})]
+                ("spine", "headneck.analysis.plotting:plot_spine", (r, model, folder / "spine.png"), {}),
+                ("broken", "headneck.analysis.plotting:no_such_figure", (), {})]
 
     (tmp_path / "here").mkdir()
     (tmp_path / "there").mkdir()

@@ -10,15 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from headneck import limits
+from headneck.mechanics import limits
 from headneck.cli import main
 from headneck.errors import ParameterError, ResourceLimitError, ScenarioError, SimulationError
-from headneck.model import compile_model
+from headneck.mechanics.model import compile_model
 from headneck.nbdl import load_subject
-from headneck.params import (DEFAULT_FILE, SCALE_FACTORS, apply_scale_factors, check_factor,
+from headneck.mechanics.params import (DEFAULT_FILE, SCALE_FACTORS, apply_scale_factors, check_factor,
                              load_parameters, parse_parameters, scale)
 from headneck.schema import MAX_DEPTH, short
-from headneck.simulator import Simulator, simulate
+from headneck.mechanics.simulator import Simulator, simulate
 
 SRC = DEFAULT_FILE.read_text()
 NBDL = Path(__file__).resolve().parents[1] / "headneck" / "data" / "nbdl-15g-frontal" / "subject-1635.csv"

@@ -38,12 +38,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from headneck import limits
+from headneck.mechanics import limits
 from headneck.cli import main
 from headneck.errors import ParameterError, SimulationError
-from headneck.model import compile_model
-from headneck.params import SCALABLE, builtin_sets, load_parameters, parse_parameters
-from headneck.simulator import Simulator
+from headneck.mechanics.model import compile_model
+from headneck.mechanics.params import SCALABLE, builtin_sets, load_parameters, parse_parameters
+from headneck.mechanics.simulator import Simulator
 
 if sys.version_info >= (3, 11):
     import tomllib

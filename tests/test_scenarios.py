@@ -12,7 +12,7 @@ import pytest
 
 from headneck import nbdl
 from headneck.errors import ScenarioError
-from headneck.filters import integrate
+from headneck.analysis.filters import integrate
 from headneck.scenarios import G0, get_scenario, list_scenarios, scenario_params
 
 DATA = Path(nbdl.__file__).resolve().parent / "data" / "nbdl-15g-frontal"

@@ -7,10 +7,11 @@ import re
 import numpy as np
 import pytest
 
-from headneck import Simulator, simulate, tissue
+from headneck import Simulator, simulate
+from headneck.analysis import tissue
 from headneck.cli import main
 from headneck.scenarios import get_scenario
-from headneck.simulator import Result
+from headneck.mechanics.simulator import Result
 from headneck.validation import (energy_balance, generate_report, nrms, output_pattern)
 
 

@@ -11,9 +11,9 @@ import math
 import re
 
 try:  # the library bundled in the FMU, where the build puts one beside this module
-    from .headneck.params import SCALE_FACTORS
+    from .headneck.mechanics.params import SCALE_FACTORS
 except ImportError:  # the source tree and the build: the installed library
-    from headneck.params import SCALE_FACTORS
+    from headneck.mechanics.params import SCALE_FACTORS
 
 # Inputs and parameters: name -> (unit, description). Units are declared in UnitDefinitions.
 INPUTS = (
@@ -40,7 +40,7 @@ STRINGS = {
                         "external (the inputs excitation.flexors / excitation.extensors do)"),
 }
 
-#: The scale-factor parameters: the library's one table (headneck.params.SCALE_FACTORS), as
+#: The scale-factor parameters: the library's one table (headneck.mechanics.params.SCALE_FACTORS), as
 #: (FMU name, description, [(kind, field, structure-or-None), ...]).
 SCALES = tuple((f.name, f.description, list(f.targets)) for f in SCALE_FACTORS)
 

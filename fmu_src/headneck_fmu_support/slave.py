@@ -77,7 +77,7 @@ def _library():
     global _LIB
     if _LIB is None:
         from .headneck import Simulator, compile_model, load_parameters
-        from .headneck import params as hparams
+        from .headneck.mechanics import params as hparams
         from .headneck.errors import HeadneckError, ParameterError, SimulationError
         _LIB = (Simulator, compile_model, load_parameters, hparams, HeadneckError, ParameterError,
                 SimulationError)

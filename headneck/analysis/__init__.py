@@ -6,5 +6,5 @@ results.csv, units.csv, summary.json, the printed summary), ``criteria`` (HIC, N
 ``filters`` (SAE J211 CFC filters), ``tissue`` (tissue loads from recorded outputs),
 ``plotting`` and ``plotjobs`` (figures, drawn in helper processes) and ``serialize`` (JSON).
 
-Imports only the top-level ``errors``. Nothing is imported here.
+Imports nothing outside this room. Nothing is imported here.
 """

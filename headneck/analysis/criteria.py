@@ -10,7 +10,7 @@ condyle (OC). Fx is the upper-neck shear force in the caller's J211 channel conv
 Low-level functions (`hic`, `nij`, `nic`, `nkm`, `neck_peaks`) evaluate signals exactly as given;
 the convenience functions (`head_criteria`, `neck_criteria`, `whiplash_criteria`) first apply
 the SAE J211 channel frequency class that each criterion prescribes, using
-`headneck.filters.cfc_filter`:
+`headneck.analysis.filters.cfc_filter`:
 
 =========================  ======  =================================================
 criterion                  CFC     channels

@@ -2,7 +2,7 @@
 
 Importing matplotlib and drawing take longer than a whole first simulation. A command that will
 draw starts :class:`PlotWorkers` first: each worker is a second Python process that imports
-:mod:`headneck.plotting` (matplotlib, fonts) at once, while the command loads, simulates and
+:mod:`headneck.analysis.plotting` (matplotlib, fonts) at once, while the command loads, simulates and
 writes its tables; then it receives its share of the figure jobs, draws them and answers with the
 files written and a note per figure that failed. Helpers pay only on a core that would idle:
 when no core is spare (the 1-minute load average leaves less than one of os.cpu_count() free;
@@ -101,7 +101,7 @@ class PlotWorkers:
         n = _processes(n)
         if n < 1 or _matplotlib_imported() or (os.cpu_count() or 1) < 2:
             return
-        cmd = [sys.executable, "-c", "from headneck.plotjobs import serve; serve()"]
+        cmd = [sys.executable, "-c", "from headneck.analysis.plotjobs import serve; serve()"]
         for _ in range(n):
             try:
                 self.procs.append(subprocess.Popen(cmd, stdin=subprocess.PIPE,

@@ -1,7 +1,7 @@
 """Figures of a recorded run (adapter layer; used by the CLI and reusable by reports).
 
-Every function takes a :class:`~headneck.report.Result` (and, for the element figure, the
-:class:`~headneck.model.Model` it was run with) and writes one PNG. :func:`plot_spine_poses`
+Every function takes a :class:`~headneck.analysis.report.Result` (and, for the element figure, the
+:class:`~headneck.mechanics.model.Model` it was run with) and writes one PNG. :func:`plot_spine_poses`
 needs recorded signals only (the ``seg.<segment>.x/z/theta`` outputs), so that a harness that
 drives the model through its FMU draws the spine from the FMU's outputs. Matplotlib is used through its object API with the Agg
 canvas (no pyplot, no global backend switch), so importing this module changes nothing for
@@ -65,7 +65,7 @@ def save(fig: Figure, path: str | Path) -> Path:
 # geometry
 # ------------------------------------------------------------------------------------------
 def _rotate(theta: np.ndarray | float, rx: np.ndarray | float, rz: np.ndarray | float):
-    """R(theta) r of headneck.kinematics.rotate (flexion +), vectorised."""
+    """R(theta) r of headneck.mechanics.kinematics.rotate (flexion +), vectorised."""
     c, s = np.cos(theta), np.sin(theta)
     return rx * c + rz * s, -rx * s + rz * c
 

@@ -3,7 +3,7 @@
 From a recorded :class:`Result` (time in s, every signal in SI with its unit) this module
 
 - computes the peaks (max and min with their times) of the main outputs and of the inputs;
-- computes the injury criteria of :mod:`headneck.criteria` (HIC, Nij, Nkm, neck peak forces,
+- computes the injury criteria of :mod:`headneck.analysis.criteria` (HIC, Nij, Nkm, neck peak forces,
   NIC), each group guarded: a failure is recorded as ``{"error": "..."}``, never raised;
 - writes ``results.csv`` (a ``time`` column and one column per signal, ``%.10g``),
   ``units.csv`` (``name,unit`` for every column) and ``summary.json`` (the caller's settings,
@@ -263,7 +263,7 @@ def write_report(r: Result, spec: ReportSpec, settings: dict[str, Any], out: Pat
                  figures: Figures | None = None, nic_until: float | None = None) -> dict[str, Any]:
     """results.csv, units.csv, the figures and summary.json; returns the summary.
 
-    figures(out) starts drawing (e.g. in :class:`headneck.plotjobs.PlotWorkers`) before the
+    figures(out) starts drawing (e.g. in :class:`headneck.analysis.plotjobs.PlotWorkers`) before the
     tables are written and returns the function that waits for ({key: path}, notes); a figure
     that fails is a note, never fatal."""
     make_folder(out)

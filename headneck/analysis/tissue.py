@@ -2,7 +2,7 @@
 paper's 0.5 MPa damage limit, disk and neck section loads, facet contacts, spinal-cord strain and
 intervertebral angles.
 
-Everything here reads a :class:`~headneck.report.Result`; the per-element helpers need a run
+Everything here reads a :class:`~headneck.analysis.report.Result`; the per-element helpers need a run
 with ``detail=True`` (outputs ``ligament.<name>.{force,stress,strain}`` and
 ``muscle.<name>.{force,stress,strain}``), the others work on any run. SI units in and out
 (s, N, N·m, Pa, rad, strain 1).
@@ -181,7 +181,7 @@ def level_series(result, prefix: str, field: str | None = None) -> dict[str, np.
 
 def disk_loads(result) -> dict[str, dict[str, np.ndarray]]:
     """{level: {"axial", "shear", "moment"}} disk-frame section loads (N, N, N·m; axial tension +,
-    moment flexion +; see headneck.outputs)."""
+    moment flexion +; see headneck.mechanics.outputs)."""
     out: dict[str, dict[str, np.ndarray]] = {}
     for fld in ("axial", "shear", "moment"):
         for lv, v in level_series(result, "disk", fld).items():

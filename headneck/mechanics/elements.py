@@ -1,5 +1,5 @@
 """Uniaxial element laws and the element force loop (kernels). Forces are tensions (N, + pulls
-the two ends together). Law ids and constant names: :mod:`headneck.laws`."""
+the two ends together). Law ids and constant names: :mod:`headneck.mechanics.laws`."""
 from __future__ import annotations
 
 import math
@@ -84,7 +84,7 @@ def hill_tension(L: float, Ldot: float, fmax: float, lopt: float, damping: float
 def element_tension(law: int, L: float, Ldot: float, L0: float, k: float, c: float, consts,
                     p0: float, p1: float, act: float) -> float:
     """Tension (N) of one element of length L (m), rate Ldot (m/s), rest length L0; p is its
-    first two per-element parameters (headneck.laws.P_*: F_max and L_opt of a Hill muscle, k and
+    first two per-element parameters (headneck.mechanics.laws.P_*: F_max and L_opt of a Hill muscle, k and
     x0 of a toe-and-linear ligament) and act its drive's activation (0-1)."""
     if law == LAW_SPRING:
         return k * (L - L0)                      # linear spring (Table 1, disk/facet structures)
@@ -107,7 +107,7 @@ def element_tension(law: int, L: float, Ldot: float, L0: float, k: float, c: flo
 @njit(cache=True, error_model="numpy")
 def path_node(y, n: int, A, e: int, j: int, m: int, cs):
     """Node j of element e's path (0 = end a, m = end b, else via point j of el_via[e]:):
-    (segment, px, pz, vx, vz, ox, oz) as :func:`headneck.kinematics.point_state`."""
+    (segment, px, pz, vx, vz, ox, oz) as :func:`headneck.mechanics.kinematics.point_state`."""
     if j == 0:
         seg, rx, rz = A.el_seg[e, 0], A.el_r[e, 0], A.el_r[e, 1]
     elif j == m:

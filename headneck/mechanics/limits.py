@@ -1,6 +1,6 @@
 """Resource bounds of one run: the limits in one place, checked before anything is allocated.
 
-:func:`headneck.simulator.simulate` (and so ``headneck run``) refuses a run whose RK steps or
+:func:`headneck.mechanics.simulator.simulate` (and so ``headneck run``) refuses a run whose RK steps or
 whose arrays (the inputs sampled at every stage, the recorded states and outputs) would exceed
 :data:`MAX_STEPS` or :data:`MAX_RUN_MB`, with one line saying how large it would be. The FMU
 bounds each ``fmi2DoStep`` on its own (``MAX_SUBSTEPS`` in the slave) and records nothing.

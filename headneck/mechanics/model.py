@@ -1,7 +1,7 @@
-"""Compile a :class:`~headneck.params.ParameterSet` into the immutable :class:`Model`.
+"""Compile a :class:`~headneck.mechanics.params.ParameterSet` into the immutable :class:`Model`.
 
 The model is flat numpy arrays per element type (MuJoCo's ``mjModel``): the kernels in
-``headneck.dynamics`` are pure functions of these arrays and the state vector.
+``headneck.mechanics.dynamics`` are pure functions of these arrays and the state vector.
 
 Element laws (``LAW_*``) share one array layout: ends (segment, local point), rest length,
 ``k`` (spring stiffness N/m, or area m² for ligaments and muscles) and ``c`` (damping N·s/m).
@@ -34,9 +34,9 @@ class Arrays(NamedTuple):
     el_k: np.ndarray        # (ne,) N/m (spring) or m^2 (ligament, muscle)
     el_c: np.ndarray        # (ne,) N s/m (damper, muscle)
     el_L0: np.ndarray       # (ne,) rest length, m
-    el_p: np.ndarray        # (ne, 4) per-element law parameters (headneck.laws.P_*)
+    el_p: np.ndarray        # (ne, 4) per-element law parameters (headneck.mechanics.laws.P_*)
     el_drive: np.ndarray    # (ne,) int64 activation drive of a Hill muscle, else -1
-    consts: np.ndarray      # law constants, by name: headneck.laws.CONSTANTS
+    consts: np.ndarray      # law constants, by name: headneck.mechanics.laws.CONSTANTS
     fc_seg: np.ndarray      # (nf, 2) int64 upper, lower segment
     fc_up: np.ndarray       # (nf, 4) upper surface endpoints (upper frame), m
     fc_lo: np.ndarray       # (nf, 4) lower surface endpoints (lower frame), m

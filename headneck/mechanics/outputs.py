@@ -63,7 +63,7 @@ DESCRIPTIONS = {
 
 
 #: Every output name pattern: (pattern, unit, meaning). <level> is a joint level such as
-#: C4_C5 (upper_lower), <name> an element name; see headneck.outputs for the conventions.
+#: C4_C5 (upper_lower), <name> an element name; see headneck.mechanics.outputs for the conventions.
 OUTPUT_PATTERNS: tuple[tuple[str, str, str], ...] = tuple(
     (name, unit, DESCRIPTIONS.get(name, "")) for name, unit in KINEMATICS) + (
     ("neck.upper.Fx", "N", "upper-neck shear force at the occipital condyles, head frame, SAE J211 (anterior +: load of the neck on the head)"),

@@ -1,7 +1,7 @@
 """The evolving state and how to advance it (MuJoCo's ``mjData``).
 
-:class:`Simulator` holds one small state vector over an immutable :class:`~headneck.model.Model`;
-:func:`simulate` runs a scenario and returns a :class:`~headneck.report.Result` (the one result
+:class:`Simulator` holds one small state vector over an immutable :class:`~headneck.mechanics.model.Model`;
+:func:`simulate` runs a scenario and returns a :class:`~headneck.analysis.report.Result` (the one result
 type of the library and of crashsim).
 """
 from __future__ import annotations
@@ -110,7 +110,7 @@ class Simulator:
     "reflex" (the set's built-in reflex drives the Hill muscles) or "external" (the inputs
     excitation.flexors / excitation.extensors do). ``dt`` None: the set's [solver] step.
 
-    ``method``: a name of ``headneck.integrators.METHODS``. A fixed-step method (RK4, the
+    ``method``: a name of ``headneck.mechanics.integrators.METHODS``. A fixed-step method (RK4, the
     default) takes steps of dt; an embedded pair (BS3, DOPRI5) controls its step to the
     tolerances ``rtol`` (-) and ``atol`` (state units), starting each ``step`` with a trial step
     dt (so the state vector alone determines what follows: state round trips stay exact) and
@@ -314,7 +314,7 @@ def simulate(model: Model, inputs: Callable[[np.ndarray], np.ndarray], duration:
     stage time; record outputs every ``record_dt`` (a multiple of dt). With an embedded pair
     (``method`` BS3, DOPRI5: error control to rtol, atol) the inputs are sampled every dt and
     interpolated linearly between samples; the result's ``stats`` count its steps. A run larger
-    than the bounds of :mod:`headneck.limits` (steps, memory) is refused before anything is built."""
+    than the bounds of :mod:`headneck.mechanics.limits` (steps, memory) is refused before anything is built."""
     step = model.dt if dt is None else dt
     if isinstance(step, (int, float)) and math.isfinite(step) and step > 0:  # else Simulator says
         check_run(duration, step, record_dt, model.n_state, len(output_spec(model, detail)[0]),

@@ -12,12 +12,12 @@ The building blocks are library functions with SI inputs and outputs:
 - :func:`nbdl_traces`, :func:`compare_nbdl`: the model against one NBDL subject.
 - :func:`convergence_study`: RK4 at several steps against the adaptive reference.
 - :func:`energy_balance`: input work = kinetic + elastic + contact + dissipated energy.
-- the output table (from :data:`headneck.outputs.OUTPUT_PATTERNS`): every output name pattern, unit and meaning.
+- the output table (from :data:`headneck.mechanics.outputs.OUTPUT_PATTERNS`): every output name pattern, unit and meaning.
 
 Tissue loads (time above the 0.5 MPa damage limit, the elements exceeding it, disk loads,
-contacts, cord strain) come from :mod:`headneck.tissue`.
+contacts, cord strain) come from :mod:`headneck.analysis.tissue`.
 """
-from ..outputs import OUTPUT_PATTERNS, output_pattern  # documented here too
+from ..mechanics.outputs import OUTPUT_PATTERNS, output_pattern  # documented here too
 from .targets import DEG, PAPER_CASES, RECORD_DT, NRMS_WINDOW, TARGET_ROT_REL, TARGET_ROT_TIME, TARGET_ARES_REL, CONVERGENCE_STEPS, REFERENCE_DURATION, CONVERGENCE_OUTPUTS, CONVERGENCE_CASES, NBDL_STATS, NBDL_QUANTITIES, NOTES_FILE, FIG_DIR, COMMAND
 from .metrics import nrms
 from .cases import run_scenario, relative_kinematics, nbdl_traces, QuantityComparison, NBDLComparison, compare_nbdl, Convergence, convergence_study, EnergyBalance, energy_balance

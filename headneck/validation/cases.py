@@ -9,14 +9,14 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .. import tissue
-from ..dynamics import G0, Options, make_scratch, rhs
-from ..energy import elastic_energy, kinetic_energy, spring_parts
-from ..laws import LAW_DAMPER, LAW_HILL, LAW_MUSCLE
-from ..model import Model
-from ..reference import solve_reference
+from ..analysis import tissue
+from ..mechanics.dynamics import G0, Options, make_scratch, rhs
+from ..mechanics.energy import elastic_energy, kinetic_energy, spring_parts
+from ..mechanics.laws import LAW_DAMPER, LAW_HILL, LAW_MUSCLE
+from ..mechanics.model import Model
+from ..mechanics.reference import solve_reference
 from ..scenarios import Scenario
-from ..simulator import Result, Simulator, pad_inputs, simulate
+from ..mechanics.simulator import Result, Simulator, pad_inputs, simulate
 from .targets import CONVERGENCE_OUTPUTS, CONVERGENCE_STEPS, DEG, NBDL_QUANTITIES, NRMS_WINDOW, RECORD_DT, REFERENCE_DURATION, TARGET_ARES_REL, TARGET_ROT_REL, TARGET_ROT_TIME
 from .metrics import nrms
 
@@ -197,7 +197,7 @@ class EnergyBalance:
     element and contact forces Q_0 acting on it): it includes the base's own kinetic energy
     change. work_impact: ∫ F·v of the head impact force at its point. kinetic: all segments,
     base included, inertial velocities. elastic: springs, ligaments and muscle springs
-    (headneck.energy.elastic_energy). contact: facet/endplate contacts, K δ²/4 per pair
+    (headneck.mechanics.energy.elastic_energy). contact: facet/endplate contacts, K δ²/4 per pair
     (F = K δ/2 with δ the end-point distance, so ∫F dδ = K δ²/4). dissipated: ∫ Σ dashpot C L̇²
     + muscle (T − A σ(ε)) L̇ dt (the muscle tension above its spring part, including the
     clipping of a muscle that would push).
@@ -247,7 +247,7 @@ class EnergyBalance:
 
 def _element_rates(model: Model, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Length (m) and rate of length change (m/s) of every element at state y."""
-    from ..energy import element_paths
+    from ..mechanics.energy import element_paths
     return element_paths(model, y)
 
 

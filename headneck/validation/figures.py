@@ -1,4 +1,4 @@
-"""Figures of the validation report (matplotlib object API, Agg canvas; as headneck.plotting)."""
+"""Figures of the validation report (matplotlib object API, Agg canvas; as headneck.analysis.plotting)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,16 +6,16 @@ from typing import Sequence
 
 import numpy as np
 
-from .. import tissue
-from ..dynamics import G0
-from ..simulator import Result
+from ..analysis import tissue
+from ..mechanics.dynamics import G0
+from ..mechanics.simulator import Result
 from .targets import DEG, NBDL_QUANTITIES, NBDL_STATS
 from .cases import EnergyBalance, nbdl_traces, relative_kinematics
 
 
 
 # ==========================================================================================
-# figures (matplotlib object API, Agg canvas; as headneck.plotting)
+# figures (matplotlib object API, Agg canvas; as headneck.analysis.plotting)
 # ==========================================================================================
 def _figure(w: float, h: float):
     from matplotlib.backends.backend_agg import FigureCanvasAgg

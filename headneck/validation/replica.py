@@ -10,13 +10,13 @@ from typing import Callable
 
 import numpy as np
 
-from .. import tissue
-from ..dynamics import make_scratch
-from ..facets import facet_forces
-from ..model import Model, compile_model
-from ..params import ParameterSet, load_parameters, scale
+from ..analysis import tissue
+from ..mechanics.dynamics import make_scratch
+from ..mechanics.facets import facet_forces
+from ..mechanics.model import Model, compile_model
+from ..mechanics.params import ParameterSet, load_parameters, scale
 from ..scenarios import get_scenario
-from ..simulator import Result, SimulationError
+from ..mechanics.simulator import Result, SimulationError
 from .cases import run_scenario
 from .targets import DEG
 
@@ -38,7 +38,7 @@ class Variant:
     """A way to run Run 3: optional groups switched on, scale factors, scenario parameters."""
     label: str
     options: dict = field(default_factory=dict)
-    scales: tuple = ()              # ((kind, field, factor), ...) for headneck.params.scale
+    scales: tuple = ()              # ((kind, field, factor), ...) for headneck.mechanics.params.scale
     scenario: dict = field(default_factory=dict)
 
     def params(self, base: str | None = None) -> ParameterSet:

@@ -12,13 +12,14 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .. import __version__, tissue
-from ..model import Model, compile_model
-from ..outputs import OUTPUT_PATTERNS, output_pattern
-from ..params import load_parameters
+from .. import __version__
+from ..analysis import tissue
+from ..mechanics.model import Model, compile_model
+from ..mechanics.outputs import OUTPUT_PATTERNS, output_pattern
+from ..mechanics.params import load_parameters
 from ..scenarios import NBDL_PREFIX, get_scenario
-from ..dynamics import G0
-from ..simulator import Result, Simulator
+from ..mechanics.dynamics import G0
+from ..mechanics.simulator import Result, Simulator
 from .targets import COMMAND, CONVERGENCE_CASES, CONVERGENCE_OUTPUTS, CONVERGENCE_STEPS, DEG, FIG_DIR, NOTES_FILE, PAPER_CASES, RECORD_DT, REFERENCE_DURATION
 from . import replica
 from .cases import Convergence, NBDLComparison, convergence_study, energy_balance, run_scenario
@@ -135,7 +136,7 @@ def _run3_tables(R: "_Report", runs: list) -> None:
 def _section_nbdl(R: "_Report", figs: Path, model: Model, sets: Sequence[str], subjects,
                   data_dir, calibration: bool, notes, out: Path, log) -> list:
     """Section 2: every subject with every set; targets, ISO ratings, ROM, LOSO, T1 z choice."""
-    from .. import plotting
+    from ..analysis import plotting
     from . import volunteers as vol
     R.w("## 2. NBDL 15 g frontal", "",
         "Each subject of the data folder is run as `nbdl-15g-<subject>`: the subject's T1 motion "
@@ -224,7 +225,7 @@ def generate_report(out_dir: str | Path = "docs", model: Model | None = None,
     (default :func:`notes_path`). sets: the parameter sets compared with the NBDL subjects (the
     first is the one whose targets are tabled first); calibration: the leave-one-subject-out
     study of the active set (tools/calibrate_active.py's grid)."""
-    from .. import plotting
+    from ..analysis import plotting
     from ..nbdl import list_subjects
 
     log = log or (lambda s: print(s, file=sys.stderr))
@@ -317,7 +318,7 @@ def generate_report(out_dir: str | Path = "docs", model: Model | None = None,
         exc = tissue.exceeding(r3)
         nel = len(tissue.element_loads(r3))
         R.w(f"#### Elements above the 0.5 MPa damage limit in Run 3: {len(exc)} of {nel}", "",
-            "Longest time above the limit first (headneck.tissue.exceeding).", "")
+            "Longest time above the limit first (headneck.analysis.tissue.exceeding).", "")
         R.table(["element", "peak stress (MPa)", "× limit", "at (ms)", "strain at peak",
                  "time above (ms)", "first above (ms)"],
                 [[e.output, _f(e.peak_stress / 1e6), f"{e.ratio:.1f}", f"{e.t_peak_stress * 1e3:.0f}",
@@ -338,7 +339,7 @@ def generate_report(out_dir: str | Path = "docs", model: Model | None = None,
         R.w("## 3. Verification", "", "### Step convergence of RK4", "",
             f"Classical RK4 at the parameter set's step {model.dt:g} s and at "
             + ", ".join(f"{model.dt * f:g}" for f in CONVERGENCE_STEPS[1:]) + " s, against the adaptive "
-            f"reference (headneck.reference.solve_reference: scipy DOP853, rtol 1e-9, atol 1e-11) "
+            f"reference (headneck.mechanics.reference.solve_reference: scipy DOP853, rtol 1e-9, atol 1e-11) "
             f"over the first {REFERENCE_DURATION:g} s, and against the finest RK4 step over the "
             f"whole run. Maximum absolute errors (relative to the largest magnitude of the "
             f"quantity over the same span in brackets).", "")
@@ -385,7 +386,7 @@ def generate_report(out_dir: str | Path = "docs", model: Model | None = None,
                 "elements attached to it (shown separately). No impact force and no gravity in this run.",
                 "- **ΔT**: kinetic energy change of all eleven segments, base included, with inertial velocities.",
                 "- **E_el**: elastic energy of the springs, ligaments and muscle springs "
-                "(headneck.energy.elastic_energy: closed-form integrals of the Table 1 laws).",
+                "(headneck.mechanics.energy.elastic_energy: closed-form integrals of the Table 1 laws).",
                 "- **E_c**: facet (and endplate) contact energy Σ K_eff δ²/4 (F = K_eff δ/2, δ the "
                 "end-point distance, so ∫F dδ = K_eff δ²/4).",
                 "- **D**: dissipated energy ∫ [Σ dashpots C L̇² + Σ muscles (T − Aσ(ε)) L̇] dt, the "
@@ -472,9 +473,9 @@ def generate_report(out_dir: str | Path = "docs", model: Model | None = None,
             ex = ""
         rows.append([f"`{p}`", u, meaning, ex])
     for n, u in undoc:
-        rows.append([f"`{n}`", u, "(not in headneck.outputs.OUTPUT_PATTERNS)", ""])
+        rows.append([f"`{n}`", u, "(not in headneck.mechanics.outputs.OUTPUT_PATTERNS)", ""])
     R.table(["output", "unit", "meaning", "instances in the default model"], rows)
-    R.w("Derived tissue loads (headneck.tissue, from a `detail=True` run): per element the peak "
+    R.w("Derived tissue loads (headneck.analysis.tissue, from a `detail=True` run): per element the peak "
         "stress and its time, the strain at that peak, the peak strain and force, the **time above "
         "the paper's 0.5 MPa damage limit** (`time_above`, crossings interpolated linearly) and the "
         "list of elements that exceed it (`exceeding`); per level the disk loads (`disk_loads`), "

@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import tissue
-from ..model import Model
+from ..analysis import tissue
+from ..mechanics.model import Model
 from ..scenarios import NBDL_PREFIX, get_scenario
-from ..simulator import Result, SimulationError
+from ..mechanics.simulator import Result, SimulationError
 from .cases import NBDLComparison, compare_nbdl, nbdl_traces, run_scenario
 from .metrics import ISO18571Rating, iso18571
 from .targets import (DEG, ISO_CHANNELS, ISO_REPORTED, NRMS_WINDOW, ROM, ROM_FACTOR, TARGET_ISO)
