@@ -10,6 +10,7 @@ from scipy.integrate import quad
 from headneck.mechanics.dynamics import make_scratch
 from headneck.mechanics.facets import NORM_P, facet_forces, pair_contact
 from headneck.mechanics.model import pedicle_stiffness
+from headneck.points import segment_trig
 
 MM = 1e-3
 
@@ -29,7 +30,7 @@ def _Q(model, A, S, x, z, th):
     n = model.n_segments
     y = np.zeros(6 * n)
     y[3:6] = x, z, th
-    cs = np.column_stack([np.cos(y[2:3 * n:3]), np.sin(y[2:3 * n:3])])
+    cs = segment_trig(y, n)
     S.Q[:] = 0.0
     facet_forces(y, n, A, cs, S.Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
     return S.Q[:6].copy(), float(S.fc_depth[0])

@@ -12,8 +12,9 @@ from headneck.mechanics.dynamics import activation_rates, make_scratch, Options
 from headneck.mechanics.elements import element_forces, path_length
 from headneck.mechanics.energy import element_paths
 from headneck.mechanics.facets import facet_forces
-from headneck.mechanics.laws import (C_CONTACT_ALPHA, C_DELAY, C_FEEDBACK_RATE, C_TAU_ACT, C_TAU_DEACT,
-                           LAW_SPRING)
+from headneck.mechanics.laws import (C_CONTACT_ALPHA, C_DELAY, C_FEEDBACK_RATE, C_TAU_ACT,
+                                     C_TAU_DEACT, LAW_SPRING)
+from headneck.points import segment_trig
 
 MM = 1e-3
 
@@ -51,7 +52,7 @@ def _state(model, rng, amp=0.3):
 def _Q(model, A, y):
     n = model.n_segments
     S = make_scratch(A, 1)
-    cs = np.column_stack([np.cos(y[2:3 * n:3]), np.sin(y[2:3 * n:3])])
+    cs = segment_trig(y, n)
     S.Q[:] = 0.0
     element_forces(y, n, A, cs, S.Q, S.tension, S.strain)
     return S.Q.copy(), S, cs
@@ -83,7 +84,7 @@ def test_path_forces_are_the_gradient_of_the_path_potential(active):
     def V(q):
         yy = y.copy()
         yy[:3 * n] = q
-        c = np.column_stack([np.cos(yy[2:3 * n:3]), np.sin(yy[2:3 * n:3])])
+        c = segment_trig(yy, n)
         L, _ = path_length(yy, n, A, 0, c)
         return 0.5 * A.el_k[0] * (L - A.el_L0[0]) ** 2
 
@@ -109,7 +110,7 @@ def test_path_rate_is_the_time_derivative_of_the_path_length(active):
     def length_at(t):
         yy = y.copy()
         yy[:3 * n] += t * y[3 * n:6 * n]
-        c = np.column_stack([np.cos(yy[2:3 * n:3]), np.sin(yy[2:3 * n:3])])
+        c = segment_trig(yy, n)
         return path_length(yy, n, A, 0, c)[0]
 
     assert Ld == pytest.approx((length_at(dt) - length_at(-dt)) / (2 * dt), rel=1e-6)
@@ -135,7 +136,7 @@ def _contact_force(active, A, S, dz, vz):
     y = np.zeros(active.n_state)
     y[4] = dz                    # segment 1 moved down by -dz into segment 0's surface
     y[3 * n + 4] = vz
-    cs = np.column_stack([np.cos(y[2:3 * n:3]), np.sin(y[2:3 * n:3])])
+    cs = segment_trig(y, n)
     S.Q[:] = 0.0
     facet_forces(y, n, A, cs, S.Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
     return S.Q[4], S.fc_depth[0]

@@ -11,6 +11,7 @@ from headneck.mechanics.facets import NORM_P
 from headneck.mechanics.energy import elastic_energy, kinetic_energy
 from headneck.mechanics.model import LAW_LIGAMENT, LAW_MUSCLE, LAW_SPRING
 from headneck.scenarios import get_scenario
+from headneck.points import segment_trig
 
 ZERO = np.zeros(5)
 
@@ -133,7 +134,7 @@ def facet_depths(model, states, k_scale=1.0):
     S = make_scratch(A, 1)
     out = []
     for y in states:
-        cs = np.column_stack([np.cos(y[2:3 * model.n_segments:3]), np.sin(y[2:3 * model.n_segments:3])])
+        cs = segment_trig(y, model.n_segments)
         facet_forces(y, model.n_segments, A, cs, S.Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
         out.append(S.fc_depth.copy())
     return np.array(out)

@@ -20,6 +20,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
+from ..points import rotate, to_frame
 from .report import Result
 
 if TYPE_CHECKING:  # the figures of recorded signals never load the model
@@ -64,20 +65,12 @@ def save(fig: Figure, path: str | Path) -> Path:
 # ------------------------------------------------------------------------------------------
 # geometry
 # ------------------------------------------------------------------------------------------
-def _rotate(theta: np.ndarray | float, rx: np.ndarray | float, rz: np.ndarray | float):
-    """R(theta) r of headneck.mechanics.kinematics.rotate (flexion +), vectorised."""
-    c, s = np.cos(theta), np.sin(theta)
-    return rx * c + rz * s, -rx * s + rz * c
-
-
 def to_torso_frame(model: Model, y: np.ndarray, px: np.ndarray, pz: np.ndarray):
     """Global points (m) -> the torso (T3) frame: R(theta_b)^T (P - X_b) + p0_b, m.
 
     In the initial posture this is the identity, so figures at every instant share the axes of
     the parameter file's global frame while following the moving torso."""
-    xb, zb, thb = y[0], y[1], y[2]
-    rx, rz = _rotate(-thb, px - xb, pz - zb)
-    return rx + model.arrays.p0[0, 0], rz + model.arrays.p0[0, 1]
+    return to_frame(y[0], y[1], y[2], px, pz, model.arrays.p0[0])
 
 
 def spine_geometry(model: Model, y: np.ndarray, torso_frame: bool = True) -> dict[str, np.ndarray]:
@@ -93,7 +86,7 @@ def spine_geometry(model: Model, y: np.ndarray, torso_frame: bool = True) -> dic
     ends = []
     for k in (0, 1):
         seg = A.el_seg[:, k]
-        ox, oz = _rotate(TH[seg], A.el_r[:, 2 * k], A.el_r[:, 2 * k + 1])
+        ox, oz = rotate(TH[seg], A.el_r[:, 2 * k], A.el_r[:, 2 * k + 1])
         ends.append((X[seg] + ox, Z[seg] + oz))
     cg = (X, Z)
     if torso_frame:
@@ -131,16 +124,15 @@ def pose_geometry(poses: np.ndarray, k: int, torso_frame: bool = True) -> dict[s
     hi = np.vstack([d, np.zeros((1, 2))])              # towards the one above (none for the top)
     ends = []
     for v in (lo, hi):
-        rx, rz = _rotate(-P0[:, 2], v[:, 0], v[:, 1])  # into each segment's own frame
-        ox, oz = _rotate(Pk[:, 2], rx, rz)             # carried by its pose at row k
+        rx, rz = rotate(-P0[:, 2], v[:, 0], v[:, 1])  # into each segment's own frame
+        ox, oz = rotate(Pk[:, 2], rx, rz)             # carried by its pose at row k
         ends.append(np.column_stack([Pk[:, 0] + ox, Pk[:, 1] + oz]))
     cg = Pk[:, :2].copy()
     if torso_frame:
         xb, zb, thb = Pk[0]
 
         def to_base(p):
-            rx, rz = _rotate(-thb, p[:, 0] - xb, p[:, 1] - zb)
-            return np.column_stack([rx + P0[0, 0], rz + P0[0, 1]])
+            return np.column_stack(to_frame(xb, zb, thb, p[:, 0], p[:, 1], P0[0]))
 
         cg, ends = to_base(cg), [to_base(e) for e in ends]
     return {"cg": cg, "bones": np.stack(ends, axis=1)}

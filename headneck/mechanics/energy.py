@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..points import point_states
 from .laws import (C_HILL_EPS0, C_HILL_KPE, C_LIG_A, C_LIG_B, C_LIG_BB, C_LIG_C, C_MUS_C,
                    C_MUS_K, LAW_HILL, LAW_LIGAMENT, LAW_MUSCLE, LAW_SPRING, LAW_TOE, P_HILL_FMAX,
                    P_HILL_LOPT, P_TOE_K, P_TOE_X0)
@@ -27,22 +28,12 @@ def element_paths(model: Model, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     its two ends (Eq. 5), or the sum over the pieces of its path through its via points."""
     n, A = model.n_segments, model.arrays
     y = np.asarray(y, dtype=float)
-    q = y[:3 * n].reshape(n, 3)
-    v = y[3 * n:6 * n].reshape(n, 3)
-
-    def points(seg, r):
-        """Positions and velocities (k, 2) of local points r (k, 2) of segments seg (Eqs. 1, 4)."""
-        c, s = np.cos(q[seg, 2]), np.sin(q[seg, 2])
-        ox, oz = r[:, 0] * c + r[:, 1] * s, -r[:, 0] * s + r[:, 1] * c
-        return (np.column_stack([q[seg, 0] + ox, q[seg, 1] + oz]),
-                np.column_stack([v[seg, 0] + v[seg, 2] * oz, v[seg, 1] - v[seg, 2] * ox]))
-
-    pa, va = points(A.el_seg[:, 0], A.el_r[:, :2])
-    pb, vb = points(A.el_seg[:, 1], A.el_r[:, 2:])
+    pa, va = point_states(y, n, A.el_seg[:, 0], A.el_r[:, :2])
+    pb, vb = point_states(y, n, A.el_seg[:, 1], A.el_r[:, 2:])
     d = pb - pa
     L = np.linalg.norm(d, axis=1)
     Ld = np.einsum("ij,ij->i", vb - va, d) / L
-    pv, vv = points(A.via_seg, A.via_r)
+    pv, vv = point_states(y, n, A.via_seg, A.via_r)
     for e in np.flatnonzero(np.diff(A.el_via)):
         i, j = A.el_via[e], A.el_via[e + 1]
         P, V = np.vstack([pa[e], pv[i:j], pb[e]]), np.vstack([va[e], vv[i:j], vb[e]])

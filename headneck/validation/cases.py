@@ -2,7 +2,6 @@
 study and the energy balance (SI inputs and outputs)."""
 from __future__ import annotations
 
-import math
 import time as _time
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -10,6 +9,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..analysis import tissue
+from ..points import rotate
 from ..mechanics.dynamics import G0, Options, make_scratch, rhs
 from ..mechanics.energy import elastic_energy, kinetic_energy, spring_parts
 from ..mechanics.laws import LAW_DAMPER, LAW_HILL, LAW_MUSCLE
@@ -280,7 +280,7 @@ def energy_balance(model: Model, result: Result, impact_point: Sequence[float] =
         V0 = y[3 * n:3 * n + 3]
         Fd = np.array([A.mass[0] * u[0], A.mass[0] * u[1], A.inertia[0] * u[2]]) - S.Q[0:3]
         th = y[3 * h + 2]
-        ox, oz = ix * math.cos(th) + iz * math.sin(th), -ix * math.sin(th) + iz * math.cos(th)
+        ox, oz = rotate(th, ix, iz)
         om = y[3 * n + 3 * h + 2]
         p_imp = u[3] * (y[3 * n + 3 * h] + om * oz) + u[4] * (y[3 * n + 3 * h + 1] - om * ox)
         p_grav = -G0 * float(np.sum(A.mass * y[3 * n + 1:6 * n:3])) if gravity else 0.0  # every segment

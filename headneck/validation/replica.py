@@ -11,6 +11,7 @@ from typing import Callable
 import numpy as np
 
 from ..analysis import tissue
+from ..points import segment_trig
 from ..mechanics.dynamics import make_scratch
 from ..mechanics.facets import facet_forces
 from ..mechanics.model import Model, compile_model
@@ -132,7 +133,7 @@ def chin_penetration(ps_with_chin: ParameterSet, states: np.ndarray) -> tuple[fl
     n = m.n_segments
     depth = np.zeros(len(states))
     for k, y in enumerate(states):
-        cs = np.column_stack([np.cos(y[2:3 * n:3]), np.sin(y[2:3 * n:3])])
+        cs = segment_trig(y, n)
         facet_forces(y, n, A, cs, S.Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
         depth[k] = S.fc_depth[i]
     j = int(np.argmax(depth))
