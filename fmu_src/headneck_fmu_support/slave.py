@@ -27,10 +27,13 @@ an unexpected exception (a bug)            fmi2Error naming it and the line: err
 Without the shim (a host that loads pythonfmu's binary directly) the same messages are logged,
 setters return fmi2OK and the next fmi2DoStep returns fmi2Discard.
 
-The model is the copy of the headneck library bundled in the FMU as
-``headneck_fmu_support.headneck`` (imported under that name only, so a host's own ``headneck`` is
-never used, nor replaced); the manifest of the FMU being instantiated (its ``resources/``) gives
-the outputs, the default ``parameter_set`` and the parameter files bundled at build time.
+This module is the FMI side: variables, the calls of the standard, statuses, FMU states. The
+model side (finding the parameter file, scaling, compiling and caching the model, creating the
+``Simulator``, mapping its outputs) is ``models.py``. The model is the copy of the headneck
+library bundled in the FMU as ``headneck_fmu_support.headneck`` (imported under that name only,
+so a host's own ``headneck`` is never used, nor replaced); the manifest of the FMU being
+instantiated (its ``resources/``) gives the outputs, the default ``parameter_set`` and the
+parameter files bundled at build time.
 
 Outputs have no direct feedthrough: they are evaluated at the end of each doStep from the state
 and the inputs held during that step, and stay unchanged until the next doStep (the model
@@ -39,7 +42,6 @@ initial state and the current inputs.
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import traceback
@@ -51,13 +53,9 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Real, 
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.default_experiment import DefaultExperiment
 
-from . import codec, naming, runtime
+from . import codec, models, naming, runtime
 
 _MANIFEST = runtime.load_manifest()
-# Compiled models are immutable: shared between the instances of a process (pythonfmu re-runs the
-# slave script at every fmi2Instantiate, but this module is imported once per process), keyed by
-# the parameter set's name or the parameter file's content, the options and the scale factors.
-_MODEL_CACHE: dict[tuple, Any] = {}
 _LIVE: "weakref.WeakSet[HeadNeckSlave]" = weakref.WeakSet()
 
 # At most this many RK substeps in one fmi2DoStep (communicationStepSize / substep): about 5 s of
@@ -66,22 +64,6 @@ MAX_SUBSTEPS = 100_000
 
 _STATUS = {runtime.WARNING: Fmi2Status.warning, runtime.DISCARD: Fmi2Status.discard,
            runtime.ERROR: Fmi2Status.error, runtime.FATAL: Fmi2Status.fatal}
-
-
-_LIB: tuple | None = None
-
-
-def _library():
-    """The bundled headneck API (imported lazily so that a broken environment, e.g. no numba,
-    is reported, not fatal)."""
-    global _LIB
-    if _LIB is None:
-        from .headneck import Simulator, compile_model, load_parameters
-        from .headneck.mechanics import params as hparams
-        from .headneck.errors import HeadneckError, ParameterError, SimulationError
-        _LIB = (Simulator, compile_model, load_parameters, hparams, HeadneckError, ParameterError,
-                SimulationError)
-    return _LIB
 
 
 def _fmt(x: float) -> str:
@@ -221,9 +203,7 @@ class HeadNeckSlave(Fmi2Slave):
             return (tuple(o["name"] for o in outs), tuple(o["unit"] for o in outs),
                     tuple(o["description"] for o in outs))
         # No manifest (build time before it exists, or used from the source tree): ask the library.
-        Simulator, compile_model, load_parameters, *_ = _library()
-        sim = Simulator(compile_model(load_parameters()), dt=HeadNeckSlave.DEFAULT_SUBSTEP)
-        return tuple(sim.output_names), tuple(sim.output_units), tuple(sim.output_descriptions)
+        return models.library_outputs(HeadNeckSlave.DEFAULT_SUBSTEP)
 
     # ------------------------------------------------------------------ status plumbing
     def _report(self, status: int, msg: str) -> None:
@@ -254,87 +234,24 @@ class HeadNeckSlave(Fmi2Slave):
                 *(self._par[k] for k in ("impact.x", "impact.z", "substep")),
                 *(self._par[n] for n, _, _ in naming.SCALES))
 
-    def _model(self):
-        Simulator, compile_model, load_parameters, hparams, HeadneckError, ParameterError, _ = _library()
-        pf = self._str["parameter_file"]
-        options = hparams.parse_options([self._str["options"]])
-        if pf:
-            path = os.path.abspath(pf)
-            if not os.path.isfile(path):
-                raise ParameterError(f"parameter_file {pf!r}: no such file ({path})")
-            # keyed by content: the same file in another folder (a copy beside another FMU
-            # extraction, a sweep case's temporary folder) reuses the compiled model; an edited
-            # file does not
-            with open(path, "rb") as fh:
-                file_key = hashlib.sha256(fh.read()).hexdigest()
-        else:
-            path = self._set_file(self._str["parameter_set"], ParameterError)
-            with open(path, "rb") as fh:
-                file_key = hashlib.sha256(fh.read()).hexdigest()
-        scales = tuple(self._par[n] for n, _, _ in naming.SCALES)
-        key = (file_key, tuple(sorted(options.items())), scales)
-        model = _MODEL_CACHE.get(key)
-        if model is None:
-            ps = hparams.apply_scale_factors(load_parameters(path, options),
-                                             dict(zip((n for n, _, _ in naming.SCALES), scales)))
-            model = compile_model(ps)
-            if len(_MODEL_CACHE) > 16:
-                _MODEL_CACHE.clear()
-            _MODEL_CACHE[key] = model
-        return model
-
-    def _sets(self) -> dict[str, str]:
-        """The parameter sets of this FMU by name -> file in its own ``resources/``: the bundled
-        library's built-in sets and those bundled with ``--parameters``. Resolved here, not by
-        the library: pythonfmu keeps the modules of the first extraction of this FMU in a
-        process, which a host may already have deleted (fmpy's simulate_fmu does)."""
-        res = self.resources or os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-        data = os.path.join(res, "headneck_fmu_support", "headneck", "data")
-        sets = {f[:-5]: os.path.join(data, f) for f in sorted(os.listdir(data))
-                if f.endswith(".toml")} if os.path.isdir(data) else {}
-        for name, rel in self._manifest.get("bundled_sets", {}).items():
-            sets[name] = os.path.join(res, *rel.split("/"))
-        return sets
-
-    def _set_file(self, name: str, error) -> str:
-        sets = self._sets()
-        if name not in sets:
-            raise error(f"parameter_set {name!r}: no such set in this FMU; valid: "
-                        f"{', '.join(sets) or 'none (resources/ incomplete)'}")
-        return sets[name]
+    def _model_config(self) -> models.Config:
+        """The parameter values the simulator is built from (models.build)."""
+        return models.Config(
+            parameter_set=self._str["parameter_set"], parameter_file=self._str["parameter_file"],
+            options=self._str["options"], activation_mode=self._str["activation_mode"],
+            gravity=bool(self._gravity),
+            impact_point=(self._par["impact.x"], self._par["impact.z"]),
+            substep=self._par["substep"],
+            scales=tuple((n, self._par[n]) for n, _, _ in naming.SCALES))
 
     def _build(self):
         """Create the Simulator for the current parameters; returns an error message or None."""
-        Simulator, *_rest = _library()
-        HeadneckError = _rest[3]
         try:
-            model = self._model()
-            sim = Simulator(model, dt=self._par["substep"], gravity=bool(self._gravity),
-                            impact_point=(self._par["impact.x"], self._par["impact.z"]),
-                            activation=self._str["activation_mode"])
-            if self._start_time != 0.0:
-                s = sim.get_state()
-                s[0] = self._start_time
-                sim.set_state(s)
-            names = tuple(sim.output_names)
-            if names == self.output_names:
-                self._take = None
-            else:
-                missing = [n for n in self.output_names if n not in names
-                           and not n.startswith(naming.OPTIONAL_OUTPUTS)]
-                if missing:
-                    return (f"the parameter set lacks outputs {missing[:5]} that this FMU "
-                            "declares (its segments or sections differ from the built-in sets')")
-                # outputs of elements this set does not have (optional groups, drives) read 0
-                self._take = np.array([names.index(n) if n in names else len(names)
-                                       for n in self.output_names])
-        except HeadneckError as e:
+            sim, take = models.build(self._model_config(), self.resources, self._manifest,
+                                     self.output_names, self._start_time)
+        except models.BuildError as e:
             return str(e)
-        except Exception as e:  # noqa: BLE001 - reported, never raised into pythonfmu
-            tb = traceback.extract_tb(e.__traceback__)
-            at = f" ({os.path.basename(tb[-1].filename)}:{tb[-1].lineno})" if tb else ""
-            return f"cannot create the simulator: {type(e).__name__}: {e}{at}"
-        self._sim = sim
+        self._sim, self._take = sim, take
         self._sim_config = self._config()
         return None
 
@@ -446,7 +363,7 @@ class HeadNeckSlave(Fmi2Slave):
         try:
             sim.step(h, np.array(self._u))
             y = sim.outputs()
-        except _LIB[6] as e:  # SimulationError
+        except models.simulation_error() as e:  # a diverged step
             sim.t, sim.u, sim.y = saved
             self._evaluate()
             self._report(runtime.DISCARD, f"fmi2DoStep from t={_fmt(t)} s over {h!r} s discarded: "
