@@ -12,8 +12,9 @@ The package is grouped in rooms (docs/architecture.md has the diagram of who imp
   figures (``plotting``, ``plotjobs``) and JSON (``serialize``);
 * ``headneck.validation``: the validation report against the paper and the NBDL volunteers;
 * at the top: the command line (``cli``), the built-in inputs (``scenarios``, ``nbdl``), the
-  errors (``errors``) and the reader of untrusted files (``schema``); ``data/`` holds the
-  parameter sets and the NBDL records.
+  errors (``errors``), the reader of untrusted files (``schema``) and the numpy point
+  kinematics of all non-kernel code (``points``); ``data/`` holds the parameter sets and the
+  NBDL records.
 
 SI units throughout. The names below are imported when first used (PEP 562), so that
 ``import headneck.analysis.report`` or ``headneck.analysis.plotting`` does not load numba and the
