@@ -14,7 +14,7 @@ Measured, all in one warm process after one warm-up run unless stated:
   ``--repeat`` runs; the integration part alone (``Simulator._advance`` on the pre-sampled
   inputs, i.e. ``rk_steps``) separately.
 - ``step_zoh``: ``Simulator.step`` over the run with zero-order-hold inputs, once per RK step
-  (h = dt) and once per 1 ms communication step (10 substeps each), median of ``--repeat``.
+  (h = dt) and once per 1 ms communication step (1 ms / dt substeps each), median of ``--repeat``.
 - ``real_time_factor``: simulated seconds per wall-clock second (> 1: faster than real time).
 - ``fresh_process``: the first run in a new Python process (``python -c`` that imports headneck
   and runs the scenario once), with and without numba's on-disk cache: ``cache_used`` says
@@ -114,14 +114,14 @@ def main(argv=None) -> int:
     import numba
     from numba import njit
 
-    from headneck import DEFAULT_DT, Simulator, compile_model, load_parameters, simulate
+    from headneck import Simulator, compile_model, load_parameters, simulate
     from headneck.mechanics.dynamics import rhs
     from headneck.scenarios import get_scenario
-    from headneck.mechanics.simulator import N_INPUTS
+    from headneck.mechanics.simulator import N_INPUTS, pad_inputs
 
     sc = get_scenario(SCENARIO)
     model = compile_model(load_parameters())
-    dt = DEFAULT_DT
+    dt = model.dt   # the set's own RK4 step ([solver] dt: 5e-5 s for reber1979)
     record_dt = 1e-4
     nsteps = int(round(sc.duration / dt))
 
@@ -136,7 +136,7 @@ def main(argv=None) -> int:
     sim0 = Simulator(model, dt, impact_point=sc.impact_point)
     c = sim0.tableau.c
     tg = (np.arange(nsteps)[:, None] + c[None, :]) * dt
-    U = np.ascontiguousarray(sc.inputs(tg.ravel()).reshape(nsteps, len(c), N_INPUTS))
+    U = np.ascontiguousarray(pad_inputs(sc.inputs(tg.ravel())).reshape(nsteps, len(c), N_INPUTS))
 
     def run_advance():
         s = Simulator(model, dt, impact_point=sc.impact_point)
@@ -162,18 +162,17 @@ def main(argv=None) -> int:
     # rhs on a mid-run state with a Simulator's scratch arrays
     mid = len(warm.time) // 2
     y = np.ascontiguousarray(warm.states[mid])
-    u = np.ascontiguousarray(sc.inputs(np.array([warm.time[mid]]))[0])
+    u = np.ascontiguousarray(pad_inputs(sc.inputs(np.array([warm.time[mid]])))[0])
     S = sim0._scratch
     A = model.arrays
     ydot = np.zeros(model.n_state)
-    args_rhs = (y, u, sim0.impact_point[0], sim0.impact_point[1], False, False, A, ydot, S.Q,
-                S.tension, S.strain, S.fc_force, S.fc_depth, S.fc_app)
+    args_rhs = (y, u, sim0.options, A, S, ydot)   # options, model arrays, scratch (issue 10)
 
     @njit
-    def rhs_loop(ncalls, y, u, ix, iz, g, bf, A, ydot, Q, tension, strain, fcf, fcd, fca):
+    def rhs_loop(ncalls, y, u, O, A, S, ydot):
         acc = 0.0
         for _ in range(ncalls):
-            rhs(y, u, ix, iz, g, bf, A, ydot, Q, tension, strain, fcf, fcd, fca)
+            rhs(y, u, O, A, S, ydot)
             acc += ydot[-1]
         return acc
 
