@@ -93,7 +93,7 @@ def test_the_scan_sees_relative_imports():
     """The rule check can fail: the scan resolves a room's relative imports to module names."""
     assert "headneck.analysis.report" in package_imports(PKG / "mechanics" / "simulator.py")
     assert "headneck.mechanics.laws" in package_imports(PKG / "mechanics" / "elements.py")
-    assert "headneck.analysis.tissue" in package_imports(PKG / "validation" / "cases.py")
+    assert "headneck.analysis.tissue" in package_imports(PKG / "validation" / "figures.py")
 
 
 @pytest.mark.parametrize("old", sorted(headneck.MOVED))

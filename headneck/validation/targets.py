@@ -8,7 +8,7 @@ import math
 
 
 
-from ..mechanics.dynamics import G0
+from ..dynamics import G0
 
 DEG = 180.0 / math.pi            # deg per rad
 
