@@ -1,4 +1,4 @@
-"""The contact law (headneck.facets, docs/model.md section 4): the paper's penetration where one
+"""The contact law (headneck.mechanics.facets, docs/model.md section 4): the paper's penetration where one
 end point qualifies, a force continuous in the state through every switching point, and the
 pedicle stiffness against an independent Castigliano computation."""
 import math
@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from headneck.dynamics import make_scratch
-from headneck.facets import NORM_P, facet_forces, pair_contact
-from headneck.model import pedicle_stiffness
+from headneck.mechanics.dynamics import make_scratch
+from headneck.mechanics.facets import NORM_P, facet_forces, pair_contact
+from headneck.mechanics.model import pedicle_stiffness
+from headneck.points import segment_trig
 
 MM = 1e-3
 
@@ -29,7 +30,7 @@ def _Q(model, A, S, x, z, th):
     n = model.n_segments
     y = np.zeros(6 * n)
     y[3:6] = x, z, th
-    cs = np.column_stack([np.cos(y[2:3 * n:3]), np.sin(y[2:3 * n:3])])
+    cs = segment_trig(y, n)
     S.Q[:] = 0.0
     facet_forces(y, n, A, cs, S.Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
     return S.Q[:6].copy(), float(S.fc_depth[0])

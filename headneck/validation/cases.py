@@ -2,7 +2,6 @@
 study and the energy balance (SI inputs and outputs)."""
 from __future__ import annotations
 
-import math
 import time as _time
 from dataclasses import dataclass
 from typing import Callable, Sequence
@@ -10,6 +9,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .. import tissue
+from ..points import rotate
 from ..dynamics import G0, Options, make_scratch, rhs
 from ..energy import elastic_energy, kinetic_energy, spring_parts
 from ..filters import cfc_filter
@@ -202,7 +202,7 @@ class EnergyBalance:
     element and contact forces Q_0 acting on it): it includes the base's own kinetic energy
     change. work_impact: ∫ F·v of the head impact force at its point. kinetic: all segments,
     base included, inertial velocities. elastic: springs, ligaments and muscle springs
-    (headneck.energy.elastic_energy). contact: facet/endplate contacts, K δ²/4 per pair
+    (headneck.mechanics.energy.elastic_energy). contact: facet/endplate contacts, K δ²/4 per pair
     (F = K δ/2 with δ the end-point distance, so ∫F dδ = K δ²/4). dissipated: ∫ Σ dashpot C L̇²
     + muscle (T − A σ(ε)) L̇ dt (the muscle tension above its spring part, including the
     clipping of a muscle that would push).
@@ -252,7 +252,7 @@ class EnergyBalance:
 
 def _element_rates(model: Model, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Length (m) and rate of length change (m/s) of every element at state y."""
-    from ..energy import element_paths
+    from ..mechanics.energy import element_paths
     return element_paths(model, y)
 
 
@@ -285,7 +285,7 @@ def energy_balance(model: Model, result: Result, impact_point: Sequence[float] =
         V0 = y[3 * n:3 * n + 3]
         Fd = np.array([A.mass[0] * u[0], A.mass[0] * u[1], A.inertia[0] * u[2]]) - S.Q[0:3]
         th = y[3 * h + 2]
-        ox, oz = ix * math.cos(th) + iz * math.sin(th), -ix * math.sin(th) + iz * math.cos(th)
+        ox, oz = rotate(th, ix, iz)
         om = y[3 * n + 3 * h + 2]
         p_imp = u[3] * (y[3 * n + 3 * h] + om * oz) + u[4] * (y[3 * n + 3 * h + 1] - om * ox)
         p_grav = -G0 * float(np.sum(A.mass * y[3 * n + 1:6 * n:3])) if gravity else 0.0  # every segment

@@ -10,13 +10,14 @@ from typing import Callable
 
 import numpy as np
 
-from .. import tissue
-from ..dynamics import make_scratch
-from ..facets import facet_forces
-from ..model import Model, compile_model
-from ..params import ParameterSet, load_parameters, scale
+from ..analysis import tissue
+from ..points import segment_trig
+from ..mechanics.dynamics import make_scratch
+from ..mechanics.facets import facet_forces
+from ..mechanics.model import Model, compile_model
+from ..mechanics.params import ParameterSet, load_parameters, scale
 from ..scenarios import get_scenario
-from ..simulator import Result, SimulationError
+from ..mechanics.simulator import Result, SimulationError
 from .cases import run_scenario
 from .targets import DEG
 
@@ -38,7 +39,7 @@ class Variant:
     """A way to run Run 3: optional groups switched on, scale factors, scenario parameters."""
     label: str
     options: dict = field(default_factory=dict)
-    scales: tuple = ()              # ((kind, field, factor), ...) for headneck.params.scale
+    scales: tuple = ()              # ((kind, field, factor), ...) for headneck.mechanics.params.scale
     scenario: dict = field(default_factory=dict)
 
     def params(self, base: str | None = None) -> ParameterSet:
@@ -132,7 +133,7 @@ def chin_penetration(ps_with_chin: ParameterSet, states: np.ndarray) -> tuple[fl
     n = m.n_segments
     depth = np.zeros(len(states))
     for k, y in enumerate(states):
-        cs = np.column_stack([np.cos(y[2:3 * n:3]), np.sin(y[2:3 * n:3])])
+        cs = segment_trig(y, n)
         facet_forces(y, n, A, cs, S.Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
         depth[k] = S.fc_depth[i]
     j = int(np.argmax(depth))

@@ -1,7 +1,7 @@
 """The evolving state and how to advance it (MuJoCo's ``mjData``).
 
-:class:`Simulator` holds one small state vector over an immutable :class:`~headneck.model.Model`;
-:func:`simulate` runs a scenario and returns a :class:`~headneck.report.Result` (the one result
+:class:`Simulator` holds one small state vector over an immutable :class:`~headneck.mechanics.model.Model`;
+:func:`simulate` runs a scenario and returns a :class:`~headneck.analysis.report.Result` (the one result
 type of the library and of crashsim).
 """
 from __future__ import annotations
@@ -12,13 +12,13 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .errors import SimulationError
+from ..errors import SimulationError
 from .dynamics import N_INPUTS, Options
 from .integrators import DEFAULT_ATOL, DEFAULT_RTOL, METHODS, make_scratch, rk_adaptive, rk_steps
-from .limits import check_run
+from ..limits import check_run
 from .model import DEFAULT_DT, Model  # noqa: F401  (re-exported)
 from .outputs import describe, evaluate, evaluate_series, layout, output_spec
-from .report import Result
+from ..analysis.report import Result
 
 INPUT_NAMES = ("torso.ax", "torso.az", "torso.alpha", "impact.Fx", "impact.Fz",
                "excitation.flexors", "excitation.extensors")
@@ -110,7 +110,7 @@ class Simulator:
     "reflex" (the set's built-in reflex drives the Hill muscles) or "external" (the inputs
     excitation.flexors / excitation.extensors do). ``dt`` None: the set's [solver] step.
 
-    ``method``: a name of ``headneck.integrators.METHODS``. A fixed-step method (RK4, the
+    ``method``: a name of ``headneck.mechanics.integrators.METHODS``. A fixed-step method (RK4, the
     default) takes steps of dt; an embedded pair (BS3, DOPRI5) controls its step to the
     tolerances ``rtol`` (-) and ``atol`` (state units), starting each ``step`` with a trial step
     dt (so the state vector alone determines what follows: state round trips stay exact) and
