@@ -62,7 +62,7 @@ from pathlib import Path
 import numpy as np
 
 from headneck.errors import ScenarioError
-from headneck.filters import cfc_filter, differentiate
+from headneck.analysis.filters import cfc_filter, differentiate
 from headneck.schema import read_text, short
 
 #: Standard gravity, m/s² (CGPM 1901; ISO 80000-3), used to convert g to m/s².

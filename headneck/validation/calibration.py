@@ -12,10 +12,10 @@ import itertools
 
 import numpy as np
 
-from ..model import compile_model
-from ..params import ParameterSet, Value
+from ..mechanics.model import compile_model
+from ..mechanics.params import ParameterSet, Value
 from ..scenarios import NBDL_PREFIX, get_scenario
-from ..simulator import SimulationError
+from ..mechanics.simulator import SimulationError
 from .cases import nbdl_traces, run_scenario
 from .targets import DEG
 

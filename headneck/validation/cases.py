@@ -8,16 +8,16 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .. import tissue
+from ..analysis import tissue
 from ..points import rotate
-from ..dynamics import G0, Options, make_scratch, rhs
-from ..energy import elastic_energy, kinetic_energy, spring_parts
-from ..filters import cfc_filter
-from ..laws import LAW_DAMPER, LAW_HILL, LAW_MUSCLE
-from ..model import Model
-from ..reference import solve_reference
+from ..mechanics.dynamics import G0, Options, make_scratch, rhs
+from ..mechanics.energy import elastic_energy, kinetic_energy, spring_parts
+from ..analysis.filters import cfc_filter
+from ..mechanics.laws import LAW_DAMPER, LAW_HILL, LAW_MUSCLE
+from ..mechanics.model import Model
+from ..mechanics.reference import solve_reference
 from ..scenarios import Scenario
-from ..simulator import Result, Simulator, pad_inputs, simulate
+from ..mechanics.simulator import Result, Simulator, pad_inputs, simulate
 from .targets import COMPARE_ACCEL_CFC, CONVERGENCE_OUTPUTS, CONVERGENCE_STEPS, DEG, NBDL_QUANTITIES, NRMS_WINDOW, RECORD_DT, REFERENCE_DURATION, TARGET_ARES_REL, TARGET_ROT_REL, TARGET_ROT_TIME
 from .metrics import nrms
 

@@ -12,13 +12,14 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .. import __version__, nbdl, tissue
-from ..model import Model, compile_model
-from ..outputs import OUTPUT_PATTERNS, output_pattern
-from ..params import load_parameters
+from .. import __version__, nbdl
+from ..analysis import tissue
+from ..mechanics.model import Model, compile_model
+from ..mechanics.outputs import OUTPUT_PATTERNS, output_pattern
+from ..mechanics.params import load_parameters
 from ..scenarios import NBDL_PREFIX, get_scenario
-from ..dynamics import G0
-from ..simulator import Result, Simulator
+from ..mechanics.dynamics import G0
+from ..mechanics.simulator import Result, Simulator
 from .targets import COMMAND, CONVERGENCE_CASES, CONVERGENCE_OUTPUTS, CONVERGENCE_STEPS, DEG, FIG_DIR, NOTES_FILE, PAPER_CASES, RECORD_DT, REFERENCE_DURATION
 from . import replica
 from .cases import Convergence, NBDLComparison, convergence_study, energy_balance, run_scenario

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..dynamics import G0
+from ..mechanics.dynamics import G0
 
 DEG = 180.0 / math.pi            # deg per rad
 
