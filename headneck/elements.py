@@ -168,13 +168,54 @@ def element_forces(y, n: int, A, cs, Q, tension, strain):
         d = A.el_drive[e]
         act = y[6 * n + d] if d >= 0 else 0.0
         L0 = A.el_L0[e]
-        if A.el_via[e + 1] > A.el_via[e]:
-            L, Ldot = path_length(y, n, A, e, cs)
+        v0, v1 = A.el_via[e], A.el_via[e + 1]
+        if v1 > v0:
+            # A curved path through via points v0 .. v1 - 1: path_length, then path_forces,
+            # written out here with the same arithmetic in the same order (bit-identical;
+            # tests/test_curved.py). Every compiled call that takes the model tuple A costs
+            # about 0.8 us (its arrays' reference counts): 210 of the 227 us of an evaluation of
+            # the active set when each path node was such a call (path_node).
+            px, pz, vx, vz, _, _ = point_state(y, n, A.el_seg[e, 0], A.el_r[e, 0], A.el_r[e, 1], cs)
+            L, Ldot = 0.0, 0.0
+            for j in range(v0, v1 + 1):
+                if j < v1:
+                    qx, qz, wx, wz, _, _ = point_state(y, n, A.via_seg[j], A.via_r[j, 0],
+                                                       A.via_r[j, 1], cs)
+                else:
+                    qx, qz, wx, wz, _, _ = point_state(y, n, A.el_seg[e, 1], A.el_r[e, 2],
+                                                       A.el_r[e, 3], cs)
+                dx, dz = qx - px, qz - pz
+                lj = math.sqrt(dx * dx + dz * dz)
+                L += lj
+                if lj > 0.0:    # a piece of zero length (coincident nodes) has no direction
+                    Ldot += ((wx - vx) * dx + (wz - vz) * dz) / lj
+                px, pz, vx, vz = qx, qz, wx, wz
             F = element_tension(A.el_law[e], L, Ldot, L0, A.el_k[e], A.el_c[e], A.consts,
                                 A.el_p[e, 0], A.el_p[e, 1], act)
             tension[e] = F
             strain[e] = (L - L0) / L0
-            path_forces(y, n, A, e, F, cs, Q)
+            sa = A.el_seg[e, 0]
+            pax, paz, _, _, oax, oaz = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)
+            for j in range(v0, v1 + 1):     # each node once: a piece's end b is the next's a
+                if j < v1:
+                    sb = A.via_seg[j]
+                    pbx, pbz, _, _, obx, obz = point_state(y, n, sb, A.via_r[j, 0],
+                                                           A.via_r[j, 1], cs)
+                else:
+                    sb = A.el_seg[e, 1]
+                    pbx, pbz, _, _, obx, obz = point_state(y, n, sb, A.el_r[e, 2],
+                                                           A.el_r[e, 3], cs)
+                dx, dz = pbx - pax, pbz - paz
+                lj = math.sqrt(dx * dx + dz * dz)
+                if lj > 0.0:    # coincident nodes: the piece pulls in no direction
+                    fx, fz = F * dx / lj, F * dz / lj            # on node j (toward node j + 1)
+                    Q[3 * sa] += fx
+                    Q[3 * sa + 1] += fz
+                    Q[3 * sa + 2] += torque(oax, oaz, fx, fz)
+                    Q[3 * sb] -= fx
+                    Q[3 * sb + 1] -= fz
+                    Q[3 * sb + 2] -= torque(obx, obz, fx, fz)
+                sa, pax, paz, oax, oaz = sb, pbx, pbz, obx, obz
             continue
         sa, sb = A.el_seg[e, 0], A.el_seg[e, 1]
         pax, paz, vax, vaz, oax, oaz = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)

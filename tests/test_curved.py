@@ -9,7 +9,7 @@ import pytest
 
 from headneck import compile_model, load_parameters
 from headneck.dynamics import activation_rates, make_scratch, Options
-from headneck.elements import element_forces, path_length
+from headneck.elements import element_forces, element_tension, path_forces, path_length
 from headneck.energy import element_paths
 from headneck.facets import facet_forces
 from headneck.laws import (C_CONTACT_ALPHA, C_DELAY, C_FEEDBACK_RATE, C_TAU_ACT, C_TAU_DEACT,
@@ -118,6 +118,33 @@ def test_path_rate_is_the_time_derivative_of_the_path_length(active):
     e = int(np.flatnonzero(np.diff(m.arrays.el_via))[0])
     Lk, Ldk = path_length(y, n, m.arrays, e, cs)
     assert Lh[e] == pytest.approx(Lk, rel=1e-12) and Ldh[e] == pytest.approx(Ldk, rel=1e-12)
+
+
+def test_kernel_paths_equal_path_length_and_path_forces(active):
+    """The element loop's written-out curved paths (elements.element_forces) give exactly what
+    path_length, element_tension and path_forces give, element by element: the same tension and
+    strain to the bit and the same generalised forces (each curved element alone)."""
+    A0, n = active.arrays, active.n_segments
+    y = _state(active, np.random.default_rng(11))
+    curved = np.flatnonzero(np.diff(A0.el_via))
+    assert len(curved) > 40
+    for e in curved[::7]:
+        i, j = A0.el_via[e], A0.el_via[e + 1]
+        one = lambda x: x[e:e + 1].copy()
+        A = A0._replace(el_seg=one(A0.el_seg), el_r=one(A0.el_r), el_law=one(A0.el_law),
+                        el_k=one(A0.el_k), el_c=one(A0.el_c), el_L0=one(A0.el_L0),
+                        el_p=one(A0.el_p), el_drive=one(A0.el_drive),
+                        el_via=np.array([0, j - i]), via_seg=A0.via_seg[i:j].copy(),
+                        via_r=A0.via_r[i:j].copy())
+        Q, S, cs = _Q(active, A, y)
+        L, Ld = path_length(y, n, A, 0, cs)
+        d = A.el_drive[0]
+        F = element_tension(A.el_law[0], L, Ld, A.el_L0[0], A.el_k[0], A.el_c[0], A.consts,
+                            A.el_p[0, 0], A.el_p[0, 1], y[6 * n + d] if d >= 0 else 0.0)
+        assert S.tension[0] == F and S.strain[0] == (L - A.el_L0[0]) / A.el_L0[0]
+        Qr = np.zeros_like(Q)
+        path_forces(y, n, A, 0, F, cs, Qr)
+        assert np.array_equal(Q, Qr)
 
 
 def _contact_model(active, alpha):
