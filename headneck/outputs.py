@@ -27,7 +27,6 @@ import numpy as np
 from numba import njit
 
 from .dynamics import rhs
-from .elements import path_node
 from .kinematics import point_state, rotate, torque
 from .laws import LAW_LIGAMENT, LAW_TOE, P_TOE_XFAIL
 from .model import Model
@@ -233,33 +232,6 @@ def cord_angle(y, n: int, A, cs, e: int) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def path_cut_load(y, n: int, A, e: int, F: float, cs, above, Px: float, Pz: float,
-                  M: float) -> tuple[float, float, float]:
-    """Force (N) that element e's path (tension F) exerts on the part above a section, and M plus
-    its moment about (Px, Pz) (N m, torque sign): the pieces with one node above carry it."""
-    m = A.el_via[e + 1] - A.el_via[e] + 1
-    Fx = Fz = 0.0
-    for j in range(m):
-        sa, pax, paz, _, _, _, _ = path_node(y, n, A, e, j, m, cs)
-        sb, pbx, pbz, _, _, _, _ = path_node(y, n, A, e, j + 1, m, cs)
-        if above[sa] == above[sb]:
-            continue
-        dx, dz = pbx - pax, pbz - paz
-        lj = math.sqrt(dx * dx + dz * dz)
-        if lj == 0.0:           # coincident nodes: the piece pulls in no direction
-            continue
-        fx, fz = F * dx / lj, F * dz / lj                    # on node j, toward node j + 1
-        if above[sa] > 0.0:
-            qx, qz = pax, paz
-        else:
-            fx, fz, qx, qz = -fx, -fz, pbx, pbz
-        Fx += fx
-        Fz += fz
-        M += torque(qx - Px, qz - Pz, fx, fz)
-    return Fx, Fz, M
-
-
-@njit(cache=True, error_model="numpy")
 def evaluate(y, u, O, A, L, S, ydot, out, detail: bool):
     """Fill ``out`` with the outputs at state y and inputs u (order of ``output_spec``)."""
     n = A.mass.shape[0]
@@ -293,10 +265,38 @@ def evaluate(y, u, O, A, L, S, ydot, out, detail: bool):
             sd = L.cut_side[c, e]
             if sd == 0.0:
                 continue
-            if A.el_via[e + 1] > A.el_via[e]:
-                fx, fz, M = path_cut_load(y, n, A, e, S.tension[e], cs, L.cut_above[c], Px, Pz, M)
-                Fx += fx
-                Fz += fz
+            v0, v1 = A.el_via[e], A.el_via[e + 1]
+            if v1 > v0:
+                # A curved path: the pieces with one node above the section carry its tension
+                # (written out here: a compiled call taking the model tuple A costs ~0.8 us).
+                above = L.cut_above[c]
+                F = S.tension[e]
+                pfx = pfz = 0.0          # the path's sum first, then into the section's
+                sa = A.el_seg[e, 0]
+                pax, paz, _, _, _, _ = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)
+                for j in range(v0, v1 + 1):
+                    if j < v1:
+                        sb = A.via_seg[j]
+                        pbx, pbz, _, _, _, _ = point_state(y, n, sb, A.via_r[j, 0],
+                                                           A.via_r[j, 1], cs)
+                    else:
+                        sb = A.el_seg[e, 1]
+                        pbx, pbz, _, _, _, _ = point_state(y, n, sb, A.el_r[e, 2],
+                                                           A.el_r[e, 3], cs)
+                    dx, dz = pbx - pax, pbz - paz
+                    lj = math.sqrt(dx * dx + dz * dz)
+                    if above[sa] != above[sb] and lj > 0.0:   # a zero piece pulls nowhere
+                        fx, fz = F * dx / lj, F * dz / lj     # on node j, toward node j + 1
+                        if above[sa] > 0.0:
+                            qx, qz = pax, paz
+                        else:
+                            fx, fz, qx, qz = -fx, -fz, pbx, pbz
+                        pfx += fx
+                        pfz += fz
+                        M += torque(qx - Px, qz - Pz, fx, fz)
+                    sa, pax, paz = sb, pbx, pbz
+                Fx += pfx
+                Fz += pfz
                 continue
             sa, sb = A.el_seg[e, 0], A.el_seg[e, 1]
             pax, paz, _, _, _, _ = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)
