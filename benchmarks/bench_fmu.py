@@ -193,6 +193,8 @@ def main(argv=None) -> int:
         "ratio_file_21_outputs": res["fmpy_simulate_fmu_file_21_outputs"]["best"] / lib,
         "ratio_21_outputs_vs_library_21": res["fmpy_simulate_fmu_21_outputs"]["best"]
         / res["library_step_loop_21_outputs"]["best"],
+        "ratio_file_21_outputs_vs_library_21": res["fmpy_simulate_fmu_file_21_outputs"]["best"]
+        / res["library_step_loop_21_outputs"]["best"],
         "cpu_ratio_21_outputs": res["fmpy_simulate_fmu_21_outputs"]["cpu_best"]
         / res["library_step_loop"]["cpu_best"],
         "cpu_ratio_file_21_outputs": res["fmpy_simulate_fmu_file_21_outputs"]["cpu_best"]
