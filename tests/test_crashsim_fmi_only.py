@@ -140,7 +140,7 @@ def _cli_run(out: Path, headneck_fmu: Path) -> tuple[dict, list[str], np.ndarray
 
 def _replay(fmu: Path, header: list[str], values: np.ndarray, tmp: Path) -> tuple[list, np.ndarray]:
     """HeadNeck outputs of ``fmu`` run alone by fmpy with the inputs crashsim recorded (row n+1
-    holds those of step n), at crashsim's impact point and step."""
+    holds those of step n), at crashsim's impact point, step and substep."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     md = read_model_description(str(fmu))
@@ -152,7 +152,10 @@ def _replay(fmu: Path, header: list[str], values: np.ndarray, tmp: Path) -> tupl
     f = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu), unzipdir=str(tmp)),
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName="replay")
     f.instantiate()
-    f.setReal([vr["impact.x"], vr["impact.z"]], [-0.095, 0.02])   # the Seat's hr.x/hr.z
+    from crashsim.scenario import load_scenario
+    substep = float(load_scenario("euroncap-whiplash-medium", {}).headneck["substep"])
+    f.setReal([vr["impact.x"], vr["impact.z"], vr["substep"]],
+              [-0.095, 0.02, substep])   # the Seat's hr.x/hr.z, the scenario's HeadNeck substep
     f.setupExperiment(startTime=0.0)
     f.enterInitializationMode()
     f.exitInitializationMode()
