@@ -34,7 +34,6 @@ fmpy_simulate_fmu_21_outputs <= 1.15 x library_step_loop recording the same 21 o
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import statistics
@@ -45,6 +44,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import emit  # noqa: E402  (benchmarks/ is not a package)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "nbdl-15g-1635"
@@ -213,11 +215,7 @@ def main(argv=None) -> int:
         "machine": {"python": platform.python_version(), "platform": platform.platform(),
                     "cpus": os.cpu_count()},
     }
-    text = json.dumps(report, indent=2)
-    print(text)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(text + "\n")
-    return 0
+    return emit(report, args.json)
 
 
 FRESH = textwrap.dedent("""

@@ -29,7 +29,6 @@ second and the ratios headneck / MuJoCo (< 1: headneck is faster). JSON to stdou
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import statistics
 import sys
@@ -37,6 +36,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import emit  # noqa: E402  (benchmarks/ is not a package)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "nbdl-15g-1635"
@@ -207,11 +209,7 @@ def main(argv=None) -> int:
     if have_rollout:
         report["ratio_headneck_over_mujoco_rk4_rollout"] = hn_s / per_s["mujoco_rk4_rollout"]
         report["ratio_headneck_over_mujoco_implicitfast_rollout"] = hn_s / per_s["mujoco_implicitfast_rollout"]
-    text = json.dumps(report, indent=2)
-    print(text)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(text + "\n")
-    return 0
+    return emit(report, args.json)
 
 
 if __name__ == "__main__":

@@ -28,13 +28,15 @@ set ships with is chosen from this study (docs/performance.md).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import emit  # noqa: E402  (benchmarks/ is not a package)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "nbdl-15g-1635"
@@ -180,11 +182,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = {"scenario": SCENARIO, "sets": [study(s, args.duration, not args.no_convergence)
                                            for s in args.sets]}
-    text = json.dumps(out, indent=2)
-    print(text)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(text + "\n")
-    return 0
+    return emit(out, args.json)
 
 
 if __name__ == "__main__":

@@ -45,6 +45,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import emit  # noqa: E402  (benchmarks/ is not a package)
+
 ROOT = Path(__file__).resolve().parents[1]
 CASES = (("nbdl-15g-1635", {}), ("ewing-thomas-1972", {}))
 
@@ -225,11 +228,7 @@ def main(argv=None) -> int:
                 case["rhs_speedup"] = case["base"]["rhs_us"] / case["new"]["rhs_us"]
             report["cases"].append(case)
             print(json.dumps(case), file=sys.stderr)
-    text = json.dumps(report, indent=2)
-    print(text)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(text + "\n")
-    return 0
+    return emit(report, args.json)
 
 
 if __name__ == "__main__":

@@ -26,6 +26,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import emit  # noqa: E402  (benchmarks/ is not a package)
+
 ROOT = Path(__file__).resolve().parents[1]
 
 WORKER = r"""
@@ -85,11 +88,7 @@ def main(argv=None) -> int:
         print(k, json.dumps(report[k]), file=sys.stderr)
     if "base" in report and "wall_s" in report["base"] and "wall_s" in report["new"]:
         report["throughput_ratio"] = report["base"]["wall_s"] / report["new"]["wall_s"]
-    text = json.dumps(report, indent=2)
-    print(text)
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(text + "\n")
-    return 0
+    return emit(report, args.json)
 
 
 if __name__ == "__main__":
