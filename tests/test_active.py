@@ -241,3 +241,30 @@ def test_iso18571_worked_cases():
         (0.9324, 1.0, 0.9516, 0.9500, 0.9533), abs=6e-5)
     d = iso18571(t, np.r_[np.zeros(6), ref[:-6]], t, ref, w, rate=1000.0)
     assert d.phase == pytest.approx(0.9, abs=1e-4) and d.grade == "excellent"
+
+
+def test_a_muscles_share_scales_its_active_force_only(active):
+    """el_p[:, P_HILL_SHARE] multiplies a Hill muscle's activation: with every share at 0.4 and
+    the drives at 1, each muscle's tension above its passive (activation 0) tension is 0.4 of
+    the full-share one (at rest: no damping term, which the no-push clip would cut); the passive
+    tension is unchanged. Shares default to 1."""
+    from headneck.mechanics.laws import P_HILL_SHARE
+    A, n = active.arrays, active.n_segments
+    mus = A.el_drive >= 0
+    assert np.all(A.el_p[mus, P_HILL_SHARE] == 1.0)
+    y = np.zeros(active.n_state)
+    y[0:3 * n:3], y[1:3 * n:3] = A.p0[:, 0], A.p0[:, 1]
+    cs = np.zeros((n, 2))
+    segment_trig(y, n, cs)
+
+    def tensions(p, act):
+        y[6 * n:6 * n + len(A.act_base)] = act
+        Q, T, S = np.zeros(3 * n), np.zeros(len(A.el_law)), np.zeros(len(A.el_law))
+        element_forces(y, n, A._replace(el_p=p), cs, Q, T, S)
+        return T[mus]
+    half = A.el_p.copy()
+    half[mus, P_HILL_SHARE] = 0.4
+    passive, full, part = tensions(A.el_p, 0.0), tensions(A.el_p, 1.0), tensions(half, 1.0)
+    assert np.any(full - passive > 1.0)
+    np.testing.assert_allclose(tensions(half, 0.0), passive, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(part - passive, 0.4 * (full - passive), rtol=1e-9, atol=1e-9)

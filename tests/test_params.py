@@ -272,3 +272,15 @@ def test_scaling(params):
         scale(params, "ligaments", "area", 2, group="XYZ")
     with pytest.raises(ParameterError, match="expected kind.field"):
         parse_scale_option(params, "muscles.area")
+
+
+def test_share_only_on_a_hill_muscle_and_inside_0_1(raw):
+    """A muscle's share of its drive (an optional field) exists only for the Hill law, in [0, 1]."""
+    raw["muscles"][0]["share"] = {"value": 0.5, "source": "test"}
+    msg = _err(raw)
+    assert raw["muscles"][0]["name"] in msg and "share" in msg and "Hill" in msg
+    act = tomllib.loads((DEFAULT_FILE.parent / "active.toml").read_text())
+    hill = next(i for i, m in enumerate(act["muscles"]) if m.get("law") == "hill")
+    act["muscles"][hill]["share"] = {"value": 1.5, "source": "test"}
+    msg = _err(act)
+    assert act["muscles"][hill]["name"] in msg and "share" in msg and "bounds" in msg

@@ -9,7 +9,7 @@ from numba import njit
 from .kinematics import point_state, torque
 from .laws import (C_HILL_AF, C_HILL_EPS0, C_HILL_FLEN, C_HILL_GAMMA, C_HILL_KPE, C_HILL_VMAX,
                    C_LIG_A, C_LIG_B, C_LIG_BB, C_LIG_C, C_MUS_C, C_MUS_K, C_TOE_GAIN, C_TOE_REF,
-                   LAW_DAMPER, LAW_HILL, LAW_LIGAMENT, LAW_MUSCLE, LAW_SPRING, LAW_TOE)
+                   LAW_DAMPER, LAW_HILL, LAW_LIGAMENT, LAW_MUSCLE, LAW_SPRING, LAW_TOE, P_HILL_SHARE)
 
 
 @njit(cache=True, error_model="numpy")
@@ -180,7 +180,7 @@ def element_forces(y, n: int, A, cs, Q, tension, strain):
     points (A.el_via) acts along its path (:func:`path_forces`)."""
     for e in range(A.el_law.shape[0]):
         d = A.el_drive[e]
-        act = y[6 * n + d] if d >= 0 else 0.0
+        act = y[6 * n + d] * A.el_p[e, P_HILL_SHARE] if d >= 0 else 0.0  # its share of the drive
         L0 = A.el_L0[e]
         v0, v1 = A.el_via[e], A.el_via[e + 1]
         if v1 > v0:

@@ -20,7 +20,7 @@ from .dynamics import Scratch, make_scratch, rhs  # noqa: F401  (Scratch re-expo
 from .facets import pair_contact, pow8
 from .kinematics import point_state, segment_trig, torque
 from .elements import tension_rate_slope
-from .laws import C_CONTACT_ALPHA, C_TOE_GAIN, LAW_LIGAMENT, LAW_SPRING, LAW_TOE
+from .laws import C_CONTACT_ALPHA, C_TOE_GAIN, LAW_LIGAMENT, LAW_SPRING, LAW_TOE, P_HILL_SHARE
 
 
 class Tableau(NamedTuple):
@@ -365,7 +365,7 @@ def damping_matrix(y, n: int, rb: int, A, cs, I) -> None:
             if law == LAW_SPRING or law == LAW_LIGAMENT or (law == LAW_TOE and A.consts[C_TOE_GAIN] == 0.0):
                 continue                      # elastic laws: no velocity dependence
             d = A.el_drive[e]
-            act = y[6 * n + d] if d >= 0 else 0.0
+            act = y[6 * n + d] * A.el_p[e, P_HILL_SHARE] if d >= 0 else 0.0  # its share of the drive
             v0, v1 = A.el_via[e], A.el_via[e + 1]
             sa = A.el_seg[e, 0]
             pax, paz, vax, vaz, oax, oaz = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)

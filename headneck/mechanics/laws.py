@@ -61,7 +61,7 @@ for _t, _k in CONSTANTS:
     TABLES[_t] += (_k,)
 
 #: Per-element parameter rows (Arrays.el_p, 4 columns) of the laws that need them.
-P_HILL_FMAX, P_HILL_LOPT = 0, 1          # N, m
+P_HILL_FMAX, P_HILL_LOPT, P_HILL_SHARE = 0, 1, 2  # N, m, - (share of its drive's activation)
 P_TOE_K, P_TOE_X0, P_TOE_XFAIL = 0, 1, 2  # N/m, m, m
 N_ELEMENT_PARAMS = 4
 

@@ -20,7 +20,7 @@ from .params import ParameterSet, Point
 
 from .laws import (CONSTANTS, DEFAULT_METHOD, KIND_OF_LAW, LAW_DAMPER, LAW_HILL, LAW_LIGAMENT,  # noqa: F401
                    LAW_MUSCLE, LAW_SPRING, LAW_TOE, LIGAMENT_LAWS, MUSCLE_LAWS, N_ELEMENT_PARAMS,
-                   N_ONSET_STATES, P_HILL_FMAX, P_HILL_LOPT, P_TOE_K, P_TOE_X0, P_TOE_XFAIL)
+                   N_ONSET_STATES, P_HILL_FMAX, P_HILL_LOPT, P_HILL_SHARE, P_TOE_K, P_TOE_X0, P_TOE_XFAIL)
 
 DEFAULT_DT = 1.0e-4   # s, RK4 step of a set that names none ([solver] dt; docs/model.md section 7)
 
@@ -190,6 +190,7 @@ def compile_model(ps: ParameterSet) -> Model:
         via += path[1:-1]
         if law == LAW_HILL:        # F_max = σ_max PCSA; optimal length = the rest length
             el_p[e, P_HILL_FMAX], el_p[e, P_HILL_LOPT] = sigma_max * area, el_L0[e]
+            el_p[e, P_HILL_SHARE] = el.share.value if el.share is not None else 1.0
         elif law == LAW_TOE:
             el_p[e, P_TOE_K], el_p[e, P_TOE_X0] = el.stiffness.value, el.toe.value
             el_p[e, P_TOE_XFAIL] = el.failure.value

@@ -104,6 +104,7 @@ class Muscle:
     law: str = "kelvin_voigt"        # "kelvin_voigt" (Table 1) or "hill" (needs drive)
     drive: str = ""                  # activation drive of a Hill muscle (see [activation])
     via: tuple = ()                  # via points (Point) from a to b: a curved path (de Jager 1996)
+    share: Value | None = None       # a Hill muscle's share of its drive's activation (0-1; default 1)
 
 
 @dataclass(frozen=True)
@@ -291,7 +292,8 @@ ELEMENT_SCHEMA: dict[str, S.Array] = {
     "muscles": _element(Muscle, {"name": _NAME, "group": S.Str(), **_ENDS, "area": _value("area"),
                                  "damping": _value("damping")},
                         {**_OPTION, "law": S.Str(tuple(_ELEMENT_LAWS["muscles"])),
-                         "drive": S.Str(), "via": S.Array(_POINT, min_items=1, build=tuple)}),
+                         "drive": S.Str(), "via": S.Array(_POINT, min_items=1, build=tuple),
+                         "share": _value("fraction")}),
     "springs": _element(Spring, {"name": _NAME, "structure": S.Str(("disk", "facet", "thorax")),
                                  "level": S.Str(), **_ENDS, "stiffness": _value("stiffness")},
                         _OPTION),
@@ -375,6 +377,8 @@ def _check_references(fail: _Fail, doc: dict) -> None:
                 need = [f for f in _ELEMENT_LAWS[kind][el.law] if getattr(el, f) in (None, "")]
                 if need:
                     fail(where, need[0], f"law {el.law!r} needs {', '.join(need)}")
+                if kind == "muscles" and el.share is not None and el.law != "hill":
+                    fail(where, "share", f"only a Hill muscle has a share of a drive (law {el.law!r})")
                 if el.law == "hill" and el.drive not in drives:
                     fail(where, "drive", f"{S.short(el.drive)} is not a drive of [activation.drives]; "
                                          f"drives: {sorted(drives) or 'none'}")
