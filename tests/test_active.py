@@ -112,13 +112,16 @@ def _level_moments(model, act, mid_levels=()):
 def test_active_flexors_reach_the_upper_levels(active):
     """The hyoid muscles end on C3 (the vertebra at the hyoid's level), so the suprahyoid pull
     flexes C1-C2 and C2-C3 too: at full flexor activation more than 20 N m there (1-3 N m
-    with their hyoid ends on C1, which left the co-contracted upper neck held in extension),
-    still less than the extensors' capacity at those levels."""
+    with their hyoid ends on C1, which left the co-contracted upper neck held in extension).
+    At the occipital condyles the extensors stay the stronger (the suboccipital muscles and the
+    semispinalis and splenius capitis); per-level strengths at C1-C3 are not published (with
+    Mortensen et al.'s F0 the two are within 5 % of each other there)."""
     levels = (("C2", "C1"), ("C3", "C2"))
     flex = _level_moments(active, [1.0, 0.0], levels)
     ext = _level_moments(active, [0.0, 1.0], levels)
     for lo, up in levels:
-        assert 20.0 < flex[f"{lo}-{up}"] < -ext[f"{lo}-{up}"]
+        assert flex[f"{lo}-{up}"] > 20.0
+    assert -ext["occipital_condyle"] > 1.2 * flex["occipital_condyle"]
 
 
 def test_active_strength_flexion_at_the_condyles_and_published_ratio(active):

@@ -37,7 +37,7 @@ ASSUMED = "assumed (no public value; docs/model.md section 11)"
 CALIBRATED = {
     "delay": (0.025, "s", "reflex delay from the onset of the torso's motion", "25-100 ms: neck EMG onset 50-80 ms after T1 motion plus the electromechanical delay; Wittek 2001 (25-50 ms effective, >= 100 ms negligible); ~74 ms in de Jager 1996 / van der Horst 2002 [U]"),
     "level.flexors": (1.0, "1", "flexor activation after the reflex", "0-1; Correia et al. 2020 (level rises with severity, optimised separately for flexors and extensors)"),
-    "level.extensors": (0.7, "1", "extensor activation after the reflex", "0-1; maximal activation in de Jager 1996, van der Horst 2002 [U]; Correia et al. 2020"),
+    "level.extensors": (1.0, "1", "extensor activation after the reflex", "0-1; maximal activation in de Jager 1996, van der Horst 2002 [U]; Correia et al. 2020"),
     "contact.alpha": (0.3, "s/m", "Hunt-Crossley damping of every contact (facets, endplates, stops, chin-chest)", "0.1-1 s/m: alpha = 3(1 - e)/(2 v) (Hunt & Crossley 1975, J Appl Mech 42:440) for restitution e 0.3-0.9 at impact speeds v 1-3 m/s (the chin meets the chest at about 2 m/s here; e = 0.6 at 2 m/s is alpha 0.3)"),
     "base": (0.005, "1", "baseline tone of both drives before the reflex", "0-0.05: resting neck EMG a few % of maximal [U]"),
     "tau_act": (0.010, "s", "activation time constant", "10-20 ms (Thelen 2003, J Biomech Eng 125:70: 15 ms default; literature.md section 6)"),
@@ -70,6 +70,40 @@ VIA_SRC = ("derived: curved muscle path (de Jager 1996, SAE 962430; van der Hors
            "Eindhoven: via points fixed to the vertebrae so that a muscle follows the neck's "
            "curvature): one via point per vertebra the muscle passes, at the point of its initial "
            "straight line nearest that vertebra's CG, fixed in the vertebra's frame (tools/make_active.py)")
+#: The muscle groups whose reber1979 cross-sections come from Barrett's PCSAs split evenly over
+#: the model's fascicles, given instead the F0 of their counterparts in Mortensen et al.'s model
+#: (literature.md section 1c [V]; F0 scaled there to measured static neck strength), as the set's
+#: other groups already are: {fascicle name prefix: (F0 per side N, Mortensen muscle, fascicles
+#: sharing it)}. The upper trapezius is the case that matters: Barrett's nine fascicles split over
+#: five gave the two occipital ones 2/5 of it (275 N each); Mortensen's occipital part (trap_cl)
+#: is 109 N a side and the acromial part from the spinous processes (trap_acr) 528 N.
+MORTENSEN_F0 = {
+    "trapezius.occipital": (108.6, "trap_cl", 2), "trapezius.C": (527.7, "trap_acr", 3),
+    "trapezius.T": (527.7, "trap_acr", 3),
+    "semispinalis_capitis.": (2 * 89.7, "semispinalis capitis (2 slips)", 6),
+    "splenius_capitis.": (2 * 69.3, "splenius capitis (2 slips)", 4),
+    "levator_scapulae.": (106.8, "levator scapulae", 4),
+    "sternocleidomastoid.sternal": (186.2, "stern_mast", 1),
+    "sternocleidomastoid.clavicular": (93.1, "cleido_mastoid", 1),
+    "sternocleidomastoid.cleido_occipital": (93.1, "cleido_occipital", 1),
+    "scalenus_anterior.": (138.9, "scalenus anterior", 4),
+    "rectus_capitis_posterior_major": (45.7, "rectus capitis posterior major", 1),
+    "obliquus_capitis_inferior": (63.4, "obliquus capitis inferior", 1),
+}
+
+
+def mortensen_area(mus: dict, sigma_max: float) -> None:
+    """A muscle of MORTENSEN_F0: cross-section 2 F0 / (sigma_max n) (both sides, n fascicles),
+    its damping C = eta A / L0 scaled with it."""
+    key = next((k for k in MORTENSEN_F0 if mus["name"].startswith(k)), None)
+    if key is None:
+        return
+    f0, who, nf = MORTENSEN_F0[key]
+    area = 2 * f0 / sigma_max / nf
+    mus["damping"] = v(round(mus["damping"]["value"] * area / mus["area"]["value"], 6), mus["damping"]["source"])
+    mus["area"] = v(round(area, 9), f"derived: {MORTENSEN_HYOID.split(' (')[0]} F0 of {who} {f0:g} N per side x2 sides / sigma_max, over {nf} model fascicle(s) (instead of Barrett's PCSA split evenly: docs/validation_notes.md, session 7)")
+
+
 MORTENSEN_HYOID = ("Mortensen, Vasavada & Merryweather 2018, PLOS ONE 13:e0199912 (OpenSim model "
                    "Mortensen2018_rigidTorso.osim: max_isometric_force per side x2 sides; path points "
                    "at the default pose, spine axes, mapped onto this column by the similarity that "
@@ -244,6 +278,7 @@ def build() -> dict:
         via = via_points(mus, cg, order)
         if via:
             mus["via"] = via
+        mortensen_area(mus, raw["laws"]["hill"]["sigma_max"]["value"])
     raw["muscles"] += hyoid_muscles(raw, cg, raw["laws"]["hill"]["sigma_max"]["value"])
     for d in raw["dampers"]:
         d["damping"] = v(*DAMPING)

@@ -31,7 +31,7 @@ ISO_SCALE: float = 0.1
 GRID: dict[str, tuple[float, ...]] = {
     "delay": (0.025, 0.035),
     "level.flexors": (0.8, 1.0),
-    "level.extensors": (0.5, 0.6, 0.7, 0.8),
+    "level.extensors": (0.7, 0.8, 0.9, 1.0),
     "tau_act": (0.010, 0.015),
     "v_max": (6.0, 8.0, 10.0),
 }
