@@ -17,7 +17,7 @@ solver's own times, cached in benchmarks/results/reference/): the largest error 
 simulated second: best of ``--repeat`` runs, the configurations alternated so that the load of
 the machine hits all alike; ``over_rk4_1e-4`` is that time over RK4's at 1e-4 s in the same run
 (< 1: faster), ``over_rk4_5e-5`` over RK4's at 5e-5 s. Also the cost of one step and of its
-parts (one ``rhs``, one ``damping_matrix``, ``damping_factor`` and ``damping_solve``; process CPU
+parts (one ``rhs``, one ``rhs`` that also builds the damping matrix (its cost over rhs: ``damping_matrix_us``), ``damping_factor`` and ``damping_solve``; process CPU
 time in a compiled loop) on a mid-run state. JSON to stdout and to ``--json`` (default benchmarks/results/imex.json).
 """
 from __future__ import annotations
@@ -91,9 +91,9 @@ def step_costs(model, inputs, kw: dict) -> dict:
             rhs(y, u, O, A, S, yd)
 
     @njit
-    def loop_matrix(k, y, n, rb, A, cs, I):
+    def loop_rhs_damping(k, y, u, O, A, S, yd, I, rb):     # the RHS walk that also builds D
         for _ in range(k):
-            damping_matrix(y, n, rb, A, cs, I)
+            rhs(y, u, O, A, S, yd, I, rb)
 
     @njit
     def loop_factor(k, n, f0, hg, A, I):
@@ -139,9 +139,11 @@ def step_costs(model, inputs, kw: dict) -> dict:
         return (time.process_time() - t0) / k * 1e6
 
     out = {"rhs_us": cost(loop_rhs, y, u, O, A, S, np.zeros_like(y)),
-           "damping_matrix_us": cost(loop_matrix, y, n, O.rigid_base, A, S.cs, I),
+           "rhs_with_damping_matrix_us": cost(loop_rhs_damping, y, u, O, A, S, np.zeros_like(y), I,
+                                              O.rigid_base),
            "damping_factor_us": cost(loop_factor, n, f0, 2.5e-5, A, I),
            "damping_solve_us": cost(loop_solve, y.copy(), n, f0, 2.5e-5, A, I)}
+    out["damping_matrix_us"] = out["rhs_with_damping_matrix_us"] - out["rhs_us"]
     for T in (RK4, ARK3, ARK4):
         U = np.zeros((len(T.b), N_INPUTS)) + u
         if T.imex:

@@ -205,6 +205,14 @@ def test_implicit_part_is_the_models_damping():
         D = np.tril(I.D) + np.tril(I.D, -1).T          # its lower triangle is formed
         assert np.abs(D).max() > 1e3
         assert np.abs(-(mass[:, None] * J)[f0:] - D[f0:]).max() < 1e-8 * np.abs(D).max()
+        # the step builds D in its first stage's evaluation: the same D, and the same rates as
+        # rhs alone, to the bit (the walk that builds D does not touch the forces' arithmetic)
+        f1, f2 = np.zeros_like(y), np.zeros_like(y)
+        I.D[:] = np.nan
+        rhs(y, u, O, A, S, f1, I, O.rigid_base)
+        assert np.array_equal(np.tril(I.D), np.tril(D))
+        rhs(y, u, O, A, S, f2)
+        assert np.array_equal(f1, f2)
 
 
 def test_imex_simulator_paths():

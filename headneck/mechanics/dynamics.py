@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .damping import damping_clear
 from .elements import element_forces
 from .facets import facet_forces
 from .kinematics import segment_trig, torque
@@ -102,16 +103,25 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def rhs(y, u, O, A, S, ydot):
-    """dy/dt into ``ydot``; generalised forces into S.Q; element and contact results into S."""
+def rhs(y, u, O, A, S, ydot, I=None, rb: int = 0):
+    """dy/dt into ``ydot``; generalised forces into S.Q; element and contact results into S.
+
+    With the IMEX scratch I (integrators.ImexScratch), also the damping matrix at y into I.D
+    (:func:`headneck.mechanics.integrators.damping_matrix`; rb: the first free segment), built in
+    the same walk over the elements and contacts (I None, the default: compiled out)."""
     n = A.mass.shape[0]
     Q = S.Q
     for i in range(3 * n):
         Q[i] = 0.0
     cs = S.cs
     segment_trig(y, n, cs)
-    element_forces(y, n, A, cs, Q, S.tension, S.strain)
-    facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
+    if I is not None:
+        damping_clear(I.D, I.mark)
+        element_forces(y, n, A, cs, Q, S.tension, S.strain, I, rb)
+        facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand, I, rb)
+    else:
+        element_forces(y, n, A, cs, Q, S.tension, S.strain)
+        facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
     h = n - 1                                            # head impact force at a head point
     c, s = cs[h, 0], cs[h, 1]
     ox, oz = O.impact_x * c + O.impact_z * s, -O.impact_x * s + O.impact_z * c

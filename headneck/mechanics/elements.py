@@ -6,6 +6,7 @@ import math
 
 from numba import njit
 
+from .damping import damping_add
 from .kinematics import point_state, torque
 from .laws import (C_HILL_AF, C_HILL_EPS0, C_HILL_FLEN, C_HILL_GAMMA, C_HILL_KPE, C_HILL_VMAX,
                    C_LIG_A, C_LIG_B, C_LIG_BB, C_LIG_C, C_MUS_C, C_MUS_K, C_TOE_GAIN, C_TOE_REF,
@@ -173,41 +174,82 @@ def path_forces(y, n: int, A, e: int, F: float, cs, Q) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def element_forces(y, n: int, A, cs, Q, tension, strain):
+def element_forces(y, n: int, A, cs, Q, tension, strain, I=None, rb: int = 0):
     """Accumulate element forces into the generalised forces Q (3n: Fx, Fz, torque per segment),
     and store each element's tension (N) and strain (-). Activations are the states after the
     6n mechanical ones (A.el_drive: the drive of each element, -1 for none). An element with via
-    points (A.el_via) acts along its path (:func:`path_forces`)."""
+    points (A.el_via) acts along its path (:func:`path_forces`).
+
+    With the IMEX scratch I (integrators.ImexScratch; I.D cleared by the caller), also add each
+    element's damping c g gᵀ to I.D (rows of the free segments rb .. n − 1) with the arithmetic of
+    :func:`headneck.mechanics.integrators.damping_matrix`, in the same path walk (I None: the
+    branches are compiled out)."""
+    if I is not None:
+        D, g, touched, mark = I.D, I.g, I.touched, I.mark
     for e in range(A.el_law.shape[0]):
         d = A.el_drive[e]
         act = y[6 * n + d] if d >= 0 else 0.0
         L0 = A.el_L0[e]
         v0, v1 = A.el_via[e], A.el_via[e + 1]
+        damp = False
+        nt = 0
+        LdD = 0.0                   # L̇ as damping_matrix sums it (u·Δv per piece)
+        if I is not None:           # the elastic laws have no velocity dependence
+            law = A.el_law[e]
+            damp = not (law == LAW_SPRING or law == LAW_LIGAMENT
+                        or (law == LAW_TOE and A.consts[C_TOE_GAIN] == 0.0))
         if v1 > v0:
             # A curved path through via points v0 .. v1 - 1: path_length, then path_forces,
             # written out here with the same arithmetic in the same order (bit-identical;
             # tests/test_curved.py). Every compiled call that takes the model tuple A costs
             # about 0.8 us (its arrays' reference counts): 210 of the 227 us of an evaluation of
             # the active set when each path node was such a call (path_node).
-            px, pz, vx, vz, _, _ = point_state(y, n, A.el_seg[e, 0], A.el_r[e, 0], A.el_r[e, 1], cs)
+            sp = A.el_seg[e, 0]
+            px, pz, vx, vz, opx, opz = point_state(y, n, sp, A.el_r[e, 0], A.el_r[e, 1], cs)
             L, Ldot = 0.0, 0.0
             for j in range(v0, v1 + 1):
                 if j < v1:
-                    qx, qz, wx, wz, _, _ = point_state(y, n, A.via_seg[j], A.via_r[j, 0],
-                                                       A.via_r[j, 1], cs)
+                    sq = A.via_seg[j]
+                    qx, qz, wx, wz, oqx, oqz = point_state(y, n, sq, A.via_r[j, 0],
+                                                           A.via_r[j, 1], cs)
                 else:
-                    qx, qz, wx, wz, _, _ = point_state(y, n, A.el_seg[e, 1], A.el_r[e, 2],
-                                                       A.el_r[e, 3], cs)
+                    sq = A.el_seg[e, 1]
+                    qx, qz, wx, wz, oqx, oqz = point_state(y, n, sq, A.el_r[e, 2],
+                                                           A.el_r[e, 3], cs)
                 dx, dz = qx - px, qz - pz
                 lj = math.sqrt(dx * dx + dz * dz)
                 L += lj
                 if lj > 0.0:    # a piece of zero length (coincident nodes) has no direction
                     Ldot += ((wx - vx) * dx + (wz - vz) * dz) / lj
-                px, pz, vx, vz = qx, qz, wx, wz
+                    if I is not None:   # (a test on I alone is compiled out when None)
+                        if damp:    # g = ∂L̇/∂v: −u at the piece's end a, +u at its end b
+                            ux, uz = dx / lj, dz / lj
+                            LdD += (wx - vx) * ux + (wz - vz) * uz
+                            if mark[sp] != e:
+                                mark[sp], touched[nt] = e, sp
+                                g[sp, 0], g[sp, 1], g[sp, 2] = 0.0, 0.0, 0.0
+                                nt += 1
+                            g[sp, 0] -= ux
+                            g[sp, 1] -= uz
+                            g[sp, 2] += -ux * opz - -uz * opx
+                            if mark[sq] != e:
+                                mark[sq], touched[nt] = e, sq
+                                g[sq, 0], g[sq, 1], g[sq, 2] = 0.0, 0.0, 0.0
+                                nt += 1
+                            g[sq, 0] += ux
+                            g[sq, 1] += uz
+                            g[sq, 2] += ux * oqz - uz * oqx
+                sp, px, pz, vx, vz, opx, opz = sq, qx, qz, wx, wz, oqx, oqz
             F = element_tension(A.el_law[e], L, Ldot, L0, A.el_k[e], A.el_area[e], A.el_c[e],
                                 A.consts, A.el_p[e, 0], A.el_p[e, 1], act)
             tension[e] = F
             strain[e] = (L - L0) / L0
+            if I is not None:
+                if damp:
+                    damping_add(D, g, touched, nt, rb,
+                                tension_rate_slope(A.el_law[e], L, LdD, L0, A.el_k[e],
+                                                   A.el_area[e], A.el_c[e], A.consts,
+                                                   A.el_p[e, 0], A.el_p[e, 1], act))
             sa = A.el_seg[e, 0]
             pax, paz, _, _, oax, oaz = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)
             for j in range(v0, v1 + 1):     # each node once: a piece's end b is the next's a
@@ -242,6 +284,18 @@ def element_forces(y, n: int, A, cs, Q, tension, strain):
                             A.consts, A.el_p[e, 0], A.el_p[e, 1], act)
         tension[e] = F
         strain[e] = (L - L0) / L0
+        if I is not None:
+            if damp and L > 0.0:
+                g[sa, 0], g[sa, 1], g[sa, 2] = -ux, -uz, -ux * oaz - -uz * oax
+                g[sb, 0], g[sb, 1], g[sb, 2] = ux, uz, ux * obz - uz * obx
+                if sb == sa:        # both ends on one segment: g[sa] is their sum
+                    g[sa, 0], g[sa, 1] = -ux + ux, -uz + uz
+                    g[sa, 2] = (-ux * oaz - -uz * oax) + (ux * obz - uz * obx)
+                touched[0], touched[1] = sa, sb
+                damping_add(D, g, touched, 1 if sb == sa else 2, rb,
+                            tension_rate_slope(A.el_law[e], L, Ldot, L0, A.el_k[e],
+                                               A.el_area[e], A.el_c[e], A.consts, A.el_p[e, 0],
+                                               A.el_p[e, 1], act))
         fx, fz = F * ux, F * uz                              # force on end a (toward b)
         Q[3 * sa] += fx
         Q[3 * sa + 1] += fz

@@ -32,6 +32,7 @@ import math
 
 from numba import njit
 
+from .damping import damping_add, g_add
 from .kinematics import point_state, torque
 from .laws import C_CONTACT_ALPHA
 
@@ -125,13 +126,38 @@ def depth_rate(y, n: int, su: int, sl: int, delta: float, cand) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def facet_forces(y, n: int, A, cs, Q, fc_force, fc_depth, fc_app, cand):
+def contact_damping(y, su: int, sl: int, it: int, delta: float, c: float, cand, D, g, touched,
+                    mark, rb: int) -> None:
+    """D += c g gᵀ of a pair in contact (penetration delta > 0, cand from :func:`pair_contact`):
+    g = −∂δ̇/∂v, the direction of its elastic force, over the candidates' two segments."""
+    nt = 0
+    for i in range(8):                # candidate i // 2, its own (even) or other segment
+        ep = cand[i // 2, 0]
+        if ep <= 0.0:
+            continue
+        w = pow8(ep / delta) / (ep / delta) * (1.0 if i % 2 == 0 else -1.0)   # ∂δ/∂e
+        sg = (su if i < 4 else sl) if i % 2 == 0 else (sl if i < 4 else su)
+        px, pz = cand[i // 2, 1], cand[i // 2, 2]
+        wx, wz = w * cand[i // 2, 3], w * cand[i // 2, 4]
+        nt = g_add(g, touched, mark, it, nt, sg, wx, wz,
+                   torque(px - y[3 * sg], pz - y[3 * sg + 1], wx, wz))
+    damping_add(D, g, touched, nt, rb, c)
+
+
+@njit(cache=True, error_model="numpy")
+def facet_forces(y, n: int, A, cs, Q, fc_force, fc_depth, fc_app, cand, I=None, rb: int = 0):
     """Contact forces of every pair into Q (the gradient of K_eff δ²/2); stores the magnitude of
     the resultant contact force on the upper segment (N; K_eff δ when one end point is in
     contact), penetration δ (m) and, per pair, fc_app = (fx, fz, px, pz): the resultant force on the
     upper segment and a point of its line of action (m). ``cand`` is (4, 7) scratch: per end point
-    e, px, pz, gx, gz (:func:`candidate`) and its velocity vx, vz (m/s)."""
+    e, px, pz, gx, gz (:func:`candidate`) and its velocity vx, vz (m/s).
+
+    With the IMEX scratch I (integrators.ImexScratch), also add each damped contact's
+    c g gᵀ to I.D (rows of the free segments rb .. n − 1) as
+    :func:`headneck.mechanics.integrators.damping_matrix` defines it, in the same walk (I None:
+    compiled out)."""
     alpha = A.consts[C_CONTACT_ALPHA]
+    ne = A.el_law.shape[0]
     for f in range(A.fc_k.shape[0]):
         su, sl = A.fc_seg[f, 0], A.fc_seg[f, 1]
         a1x, a1z, cand[0, 5], cand[0, 6], _, _ = point_state(y, n, su, A.fc_up[f, 0], A.fc_up[f, 1], cs)
@@ -148,6 +174,10 @@ def facet_forces(y, n: int, A, cs, Q, fc_force, fc_depth, fc_app, cand):
         if delta <= 0.0:
             fc_force[f] = 0.0
             continue
+        if I is not None:
+            if alpha > 0.0:        # Hunt-Crossley damping: c = 3/2 α K δ along g = −∂δ̇/∂v
+                contact_damping(y, su, sl, ne + f, delta, 1.5 * alpha * A.fc_k[f] * delta, cand,
+                                I.D, I.g, I.touched, I.mark, rb)
         F = A.fc_k[f] * delta                              # Eq. 13 (series pedicles, model.py)
         if alpha > 0.0:                                    # Hunt & Crossley 1975: K δ (1 + 3/2 α δ̇)
             F *= max(0.0, 1.0 + 1.5 * alpha * depth_rate(y, n, su, sl, delta, cand))

@@ -16,11 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .dynamics import Scratch, make_scratch, rhs  # noqa: F401  (Scratch re-exported)
-from .facets import pair_contact, pow8
-from .kinematics import point_state, segment_trig, torque
-from .elements import tension_rate_slope
-from .laws import C_CONTACT_ALPHA, C_TOE_GAIN, LAW_LIGAMENT, LAW_SPRING, LAW_TOE
+from .dynamics import N_INPUTS, Options, Scratch, make_scratch, rhs  # noqa: F401  (Scratch re-exported)
 
 
 class Tableau(NamedTuple):
@@ -335,8 +331,7 @@ def make_imex_scratch(arrays, stages: int) -> ImexScratch:
                        np.zeros(n, dtype=np.int64), np.zeros((4, 7)))
 
 
-@njit(cache=True, error_model="numpy")
-def damping_matrix(y, n: int, rb: int, A, cs, I) -> None:
+def damping_matrix(y, n: int, rb: int, A, cs, I) -> None:  # noqa: ARG001  (n, cs: from y)
     """I.D = Σ c g gᵀ (3n × 3n, N s/m): the velocity dependence of the generalised forces at y,
     Q(v) ≈ Q(0) − D v (cs: the segments' cos, sin at y). Each element adds its slope
     c = ∂F/∂L̇ (:func:`~headneck.mechanics.elements.tension_rate_slope`: a dashpot's c, a
@@ -345,97 +340,16 @@ def damping_matrix(y, n: int, rb: int, A, cs, I) -> None:
     Hunt & Crossley damping, F = K δ (1 + 3/2 α δ̇), adds c = 3/2 α K δ along g = −∂δ̇/∂v
     (facets.depth_rate), the direction of its elastic force (facets.facet_forces). Only the
     lower triangle of the rows of the free segments (rb .. n − 1) is formed, all that
-    :func:`damping_factor`, :func:`damping_solve` and :func:`damping_rates` read. (The node and
-    outer-product code is written out: a compiled call per path node that takes arrays cost
-    more than the arithmetic.)"""
-    D, g, touched, mark = I.D, I.g, I.touched, I.mark
-    for i in range(3 * n):
-        mark[i // 3] = -1
-        for j in range(3 * n):
-            D[i, j] = 0.0
-    ne, nf = A.el_law.shape[0], A.fc_k.shape[0]
-    alpha = A.consts[C_CONTACT_ALPHA]
-    cand = I.cand
-    for it in range(ne + nf):
-        nt = 0
-        c = 0.0
-        if it < ne:                           # an element: g over its path's nodes
-            e = it
-            law = A.el_law[e]
-            if law == LAW_SPRING or law == LAW_LIGAMENT or (law == LAW_TOE and A.consts[C_TOE_GAIN] == 0.0):
-                continue                      # elastic laws: no velocity dependence
-            d = A.el_drive[e]
-            act = y[6 * n + d] if d >= 0 else 0.0
-            v0, v1 = A.el_via[e], A.el_via[e + 1]
-            sa = A.el_seg[e, 0]
-            pax, paz, vax, vaz, oax, oaz = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)
-            L, Ldot = 0.0, 0.0
-            for j in range(v0, v1 + 1):       # the path's pieces (one for a straight element)
-                if j < v1:
-                    sb = A.via_seg[j]
-                    pbx, pbz, vbx, vbz, obx, obz = point_state(y, n, sb, A.via_r[j, 0],
-                                                               A.via_r[j, 1], cs)
-                else:
-                    sb = A.el_seg[e, 1]
-                    pbx, pbz, vbx, vbz, obx, obz = point_state(y, n, sb, A.el_r[e, 2],
-                                                               A.el_r[e, 3], cs)
-                dx, dz = pbx - pax, pbz - paz
-                lj = math.sqrt(dx * dx + dz * dz)
-                L += lj
-                if lj > 0.0:
-                    ux, uz = dx / lj, dz / lj
-                    Ldot += (vbx - vax) * ux + (vbz - vaz) * uz
-                    for q in range(2):        # L̇ += u·(v_b + ω_b (o_bz, −o_bx)) − u·(… a)
-                        sg, ox, oz, wx, wz = (sa, oax, oaz, -ux, -uz) if q == 0 else (sb, obx, obz, ux, uz)
-                        if mark[sg] != it:
-                            mark[sg], touched[nt], g[sg, 0], g[sg, 1], g[sg, 2] = it, sg, 0.0, 0.0, 0.0
-                            nt += 1
-                        g[sg, 0] += wx
-                        g[sg, 1] += wz
-                        g[sg, 2] += wx * oz - wz * ox
-                sa, pax, paz, vax, vaz, oax, oaz = sb, pbx, pbz, vbx, vbz, obx, obz
-            c = tension_rate_slope(law, L, Ldot, A.el_L0[e], A.el_k[e], A.el_area[e], A.el_c[e],
-                                   A.consts, A.el_p[e, 0], A.el_p[e, 1], act)
-        elif alpha > 0.0:                     # a contact: g = Γ of its elastic force
-            f = it - ne
-            su, sl = A.fc_seg[f, 0], A.fc_seg[f, 1]
-            a1x, a1z, _, _, _, _ = point_state(y, n, su, A.fc_up[f, 0], A.fc_up[f, 1], cs)
-            a2x, a2z, _, _, _, _ = point_state(y, n, su, A.fc_up[f, 2], A.fc_up[f, 3], cs)
-            b1x, b1z, _, _, _, _ = point_state(y, n, sl, A.fc_lo[f, 0], A.fc_lo[f, 1], cs)
-            b2x, b2z, _, _, _, _ = point_state(y, n, sl, A.fc_lo[f, 2], A.fc_lo[f, 3], cs)
-            delta = pair_contact(a1x, a1z, a2x, a2z, b1x, b1z, b2x, b2z, A.fc_side[f, 0],
-                                 A.fc_side[f, 1], cand)
-            if delta <= 0.0:
-                continue
-            c = 1.5 * alpha * A.fc_k[f] * delta
-            for i in range(8):                # candidate i // 2, its own (even) or other segment
-                ep = cand[i // 2, 0]
-                if ep <= 0.0:
-                    continue
-                w = pow8(ep / delta) / (ep / delta) * (1.0 if i % 2 == 0 else -1.0)   # ∂δ/∂e
-                sg = (su if i < 4 else sl) if i % 2 == 0 else (sl if i < 4 else su)
-                px, pz = cand[i // 2, 1], cand[i // 2, 2]
-                wx, wz = w * cand[i // 2, 3], w * cand[i // 2, 4]
-                if mark[sg] != it:
-                    mark[sg], touched[nt], g[sg, 0], g[sg, 1], g[sg, 2] = it, sg, 0.0, 0.0, 0.0
-                    nt += 1
-                g[sg, 0] += wx
-                g[sg, 1] += wz
-                g[sg, 2] += torque(px - y[3 * sg], pz - y[3 * sg + 1], wx, wz)
-        if c <= 0.0:
-            continue
-        for a in range(nt):                   # D += c g gᵀ: lower triangle, free rows
-            sa = touched[a]
-            if sa < rb:
-                continue
-            for b in range(nt):
-                sb = touched[b]
-                if sb > sa:
-                    continue
-                for i in range(3):
-                    ci = c * g[sa, i]
-                    for j in range(3 if sb < sa else i + 1):
-                        D[3 * sa + i, 3 * sb + j] += ci * g[sb, j]
+    :func:`damping_factor`, :func:`damping_solve` and :func:`damping_rates` read (the 3 × 3
+    diagonal blocks are formed whole, their upper part unread: damping.damping_add).
+
+    D is built in the force walk (``rhs(..., I, rb)``: elements.element_forces and
+    facets.facet_forces add each term where they compute the element's path and the contact's
+    candidates); :func:`imex_step` takes it from its first stage's evaluation at y_n. This
+    function is that walk on its own (Python, for tests and benchmarks: it allocates a scratch for
+    the forces, which it discards; cs is recomputed from y, the options do not enter D)."""
+    S = make_scratch(A, 1)
+    rhs(y, np.zeros(N_INPUTS), Options(0.0, 0.0, False, True, 1, False), A, S, S.k[0], I, rb)
 
 
 @njit(cache=True, error_model="numpy")
@@ -518,13 +432,13 @@ def imex_step(y, h: float, Ustep, O, A, tA, tAI, tb, S, I) -> None:
     s = tb.shape[0]
     n = A.mass.shape[0]
     f0 = 0 if O.base_free else 3 * O.rigid_base
-    segment_trig(y, n, S.cs)
-    damping_matrix(y, n, f0 // 3, A, S.cs, I)
     hg = 0.0
     for i in range(s):
         if tAI[i, i] != 0.0:
             hg = h * tAI[i, i]
-    damping_factor(n, f0, hg, A, I)
+    if tAI[0, 0] != 0.0:            # an implicit first stage needs D before its evaluation
+        rhs(y, Ustep[0], O, A, S, S.k[0], I, f0 // 3)
+        damping_factor(n, f0, hg, A, I)
     for i in range(s):
         for j in range(m):
             acc = y[j]
@@ -532,10 +446,17 @@ def imex_step(y, h: float, Ustep, O, A, tA, tAI, tb, S, I) -> None:
                 if tA[i, l] != 0.0 or tAI[i, l] != 0.0:
                     acc += h * tA[i, l] * S.k[l, j] + h * tAI[i, l] * I.kI[l, j]
             S.ytmp[j] = acc
-        if tAI[i, i] != 0.0:
-            damping_solve(S.ytmp, n, f0, hg, A, I)
-        damping_rates(S.ytmp, n, f0, A, I, I.kI[i])
-        rhs(S.ytmp, Ustep[i], O, A, S, S.k[i])
+        if i == 0 and tAI[0, 0] == 0.0:
+            # The explicit first stage (the ESDIRKs here): Y_1 = y_n, and its evaluation builds D
+            # at y_n in the same walk over the elements and contacts, then its factor.
+            rhs(S.ytmp, Ustep[i], O, A, S, S.k[i], I, f0 // 3)
+            damping_factor(n, f0, hg, A, I)
+            damping_rates(S.ytmp, n, f0, A, I, I.kI[i])
+        else:
+            if tAI[i, i] != 0.0:
+                damping_solve(S.ytmp, n, f0, hg, A, I)
+            damping_rates(S.ytmp, n, f0, A, I, I.kI[i])
+            rhs(S.ytmp, Ustep[i], O, A, S, S.k[i])
         for j in range(m):
             S.k[i, j] -= I.kI[i, j]
     for j in range(m):
