@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from .damping import damping_clear
-from .elements import element_forces
+from .elements import element_forces, max_pieces
 from .facets import facet_forces
 from .kinematics import segment_trig, torque
 from .laws import (C_DELAY, C_FEEDBACK_RATE, C_ONSET_ACCEL, C_ONSET_FILTER, C_TAU_ACT, C_TAU_DEACT,
@@ -52,6 +52,7 @@ class Scratch(NamedTuple):
     fc_depth: np.ndarray   # (nf,) contact penetrations, m
     fc_app: np.ndarray     # (nf, 4) resultant on the upper segment (N) and a point of its line (m)
     cand: np.ndarray       # (4, 7) contact candidates of one pair and their velocities (facets)
+    path: np.ndarray       # (max pieces, 6) the pieces of one element's path (elements)
 
 
 def state_size(arrays) -> int:
@@ -66,7 +67,7 @@ def make_scratch(arrays, stages: int) -> Scratch:
     ne, nf = arrays.el_law.shape[0], arrays.fc_k.shape[0]
     return Scratch(np.zeros((stages, m)), np.zeros(m), np.zeros(3 * n), np.zeros((n, 2)),
                    np.zeros(ne), np.zeros(ne), np.zeros(nf), np.zeros(nf), np.zeros((nf, 4)),
-                   np.zeros((4, 7)))
+                   np.zeros((4, 7)), np.zeros((max_pieces(arrays.el_via), 6)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -117,10 +118,10 @@ def rhs(y, u, O, A, S, ydot, I=None, rb: int = 0):
     segment_trig(y, n, cs)
     if I is not None:
         damping_clear(I.D, I.mark)
-        element_forces(y, n, A, cs, Q, S.tension, S.strain, I, rb)
+        element_forces(y, n, A, cs, Q, S.tension, S.strain, S.path, I, rb)
         facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand, I, rb)
     else:
-        element_forces(y, n, A, cs, Q, S.tension, S.strain)
+        element_forces(y, n, A, cs, Q, S.tension, S.strain, S.path)
         facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
     h = n - 1                                            # head impact force at a head point
     c, s = cs[h, 0], cs[h, 1]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from numba import njit
 
 from .damping import damping_add
@@ -173,12 +175,24 @@ def path_forces(y, n: int, A, e: int, F: float, cs, Q) -> None:
         Q[3 * sb + 2] -= torque(obx, obz, fx, fz)
 
 
+def max_pieces(el_via) -> int:
+    """Most pieces of one element's path (via points + 1; 1 without via points)."""
+    m = 0
+    for e in range(el_via.shape[0] - 1):
+        m = max(m, el_via[e + 1] - el_via[e])
+    return m + 1
+
+
+max_pieces = njit(cache=True)(max_pieces)
+
+
 @njit(cache=True, error_model="numpy")
-def element_forces(y, n: int, A, cs, Q, tension, strain, I=None, rb: int = 0):
+def element_forces(y, n: int, A, cs, Q, tension, strain, P=None, I=None, rb: int = 0):
     """Accumulate element forces into the generalised forces Q (3n: Fx, Fz, torque per segment),
     and store each element's tension (N) and strain (-). Activations are the states after the
     6n mechanical ones (A.el_drive: the drive of each element, -1 for none). An element with via
-    points (A.el_via) acts along its path (:func:`path_forces`).
+    points (A.el_via) acts along its path (:func:`path_forces`). P: work array of the pieces of
+    one path (at least max_pieces(A) rows, 6 columns; Scratch.path), allocated when None.
 
     With the IMEX scratch I (integrators.ImexScratch; I.D cleared by the caller), also add each
     element's damping c g gᵀ to I.D (rows of the free segments rb .. n − 1) with the arithmetic of
@@ -186,6 +200,10 @@ def element_forces(y, n: int, A, cs, Q, tension, strain, I=None, rb: int = 0):
     branches are compiled out)."""
     if I is not None:
         D, g, touched, mark = I.D, I.g, I.touched, I.mark
+    if P is None:
+        W = np.empty((max_pieces(A.el_via), 6))
+    else:
+        W = P
     for e in range(A.el_law.shape[0]):
         d = A.el_drive[e]
         act = y[6 * n + d] if d >= 0 else 0.0
@@ -203,9 +221,12 @@ def element_forces(y, n: int, A, cs, Q, tension, strain, I=None, rb: int = 0):
             # written out here with the same arithmetic in the same order (bit-identical;
             # tests/test_curved.py). Every compiled call that takes the model tuple A costs
             # about 0.8 us (its arrays' reference counts): 210 of the 227 us of an evaluation of
-            # the active set when each path node was such a call (path_node).
+            # the active set when each path node was such a call (path_node). The length pass
+            # keeps each piece (d, |d|, its end b's segment and arm) in W for the force pass,
+            # which so computes no node twice (12 % of the element loop).
             sp = A.el_seg[e, 0]
             px, pz, vx, vz, opx, opz = point_state(y, n, sp, A.el_r[e, 0], A.el_r[e, 1], cs)
+            s0, o0x, o0z = sp, opx, opz
             L, Ldot = 0.0, 0.0
             for j in range(v0, v1 + 1):
                 if j < v1:
@@ -218,6 +239,8 @@ def element_forces(y, n: int, A, cs, Q, tension, strain, I=None, rb: int = 0):
                                                            A.el_r[e, 3], cs)
                 dx, dz = qx - px, qz - pz
                 lj = math.sqrt(dx * dx + dz * dz)
+                k = j - v0
+                W[k, 0], W[k, 1], W[k, 2], W[k, 3], W[k, 4], W[k, 5] = dx, dz, lj, sq, oqx, oqz
                 L += lj
                 if lj > 0.0:    # a piece of zero length (coincident nodes) has no direction
                     Ldot += ((wx - vx) * dx + (wz - vz) * dz) / lj
@@ -250,19 +273,10 @@ def element_forces(y, n: int, A, cs, Q, tension, strain, I=None, rb: int = 0):
                                 tension_rate_slope(A.el_law[e], L, LdD, L0, A.el_k[e],
                                                    A.el_area[e], A.el_c[e], A.consts,
                                                    A.el_p[e, 0], A.el_p[e, 1], act))
-            sa = A.el_seg[e, 0]
-            pax, paz, _, _, oax, oaz = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)
-            for j in range(v0, v1 + 1):     # each node once: a piece's end b is the next's a
-                if j < v1:
-                    sb = A.via_seg[j]
-                    pbx, pbz, _, _, obx, obz = point_state(y, n, sb, A.via_r[j, 0],
-                                                           A.via_r[j, 1], cs)
-                else:
-                    sb = A.el_seg[e, 1]
-                    pbx, pbz, _, _, obx, obz = point_state(y, n, sb, A.el_r[e, 2],
-                                                           A.el_r[e, 3], cs)
-                dx, dz = pbx - pax, pbz - paz
-                lj = math.sqrt(dx * dx + dz * dz)
+            sa, oax, oaz = s0, o0x, o0z
+            for k in range(v1 - v0 + 1):    # the pieces of the length pass (W), in order
+                dx, dz, lj = W[k, 0], W[k, 1], W[k, 2]
+                sb, obx, obz = int(W[k, 3]), W[k, 4], W[k, 5]
                 if lj > 0.0:    # coincident nodes: the piece pulls in no direction
                     fx, fz = F * dx / lj, F * dz / lj            # on node j (toward node j + 1)
                     Q[3 * sa] += fx
@@ -271,7 +285,7 @@ def element_forces(y, n: int, A, cs, Q, tension, strain, I=None, rb: int = 0):
                     Q[3 * sb] -= fx
                     Q[3 * sb + 1] -= fz
                     Q[3 * sb + 2] -= torque(obx, obz, fx, fz)
-                sa, pax, paz, oax, oaz = sb, pbx, pbz, obx, obz
+                sa, oax, oaz = sb, obx, obz
             continue
         sa, sb = A.el_seg[e, 0], A.el_seg[e, 1]
         pax, paz, vax, vaz, oax, oaz = point_state(y, n, sa, A.el_r[e, 0], A.el_r[e, 1], cs)
