@@ -62,3 +62,13 @@ def damping_add(D, g, touched, nt: int, rb: int, c: float) -> None:
             D[r + 2, q] += c2 * g0
             D[r + 2, q + 1] += c2 * g1
             D[r + 2, q + 2] += c2 * g2
+
+
+@njit(cache=True, error_model="numpy")
+def damping_symmetrize(D, f0: int) -> None:
+    """D's upper triangle from its lower one, rows and columns f0 .. (the products D v then read
+    whole rows, contiguous, in the order the lower-triangle sums took: the same values)."""
+    N = D.shape[0]
+    for i in range(f0, N):
+        for j in range(i + 1, N):
+            D[i, j] = D[j, i]

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .damping import damping_clear
+from .damping import damping_clear, damping_symmetrize
 from .elements import element_forces, max_pieces
 from .facets import facet_forces
 from .kinematics import segment_trig, torque
@@ -120,6 +120,7 @@ def rhs(y, u, O, A, S, ydot, I=None, rb: int = 0):
         damping_clear(I.D, I.mark)
         element_forces(y, n, A, cs, Q, S.tension, S.strain, S.path, I, rb)
         facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand, I, rb)
+        damping_symmetrize(I.D, 3 * rb)
     else:
         element_forces(y, n, A, cs, Q, S.tension, S.strain, S.path)
         facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)

@@ -339,9 +339,9 @@ def damping_matrix(y, n: int, rb: int, A, cs, I) -> None:  # noqa: ARG001  (n, c
     velocities of Eq. 4; a curved path the sum over its pieces); each contact in contact with
     Hunt & Crossley damping, F = K δ (1 + 3/2 α δ̇), adds c = 3/2 α K δ along g = −∂δ̇/∂v
     (facets.depth_rate), the direction of its elastic force (facets.facet_forces). Only the
-    lower triangle of the rows of the free segments (rb .. n − 1) is formed, all that
-    :func:`damping_factor`, :func:`damping_solve` and :func:`damping_rates` read (the 3 × 3
-    diagonal blocks are formed whole, their upper part unread: damping.damping_add).
+    lower triangle of the rows of the free segments (rb .. n − 1) is formed, then copied to the
+    upper one (damping.damping_symmetrize): :func:`damping_factor` reads the lower triangle,
+    :func:`damping_solve` and :func:`damping_rates` whole rows of the free segments.
 
     D is built in the force walk (``rhs(..., I, rb)``: elements.element_forces and
     facets.facet_forces add each term where they compute the element's path and the contact's
@@ -382,10 +382,8 @@ def damping_solve(y, n: int, f0: int, hg: float, A, I) -> None:
     K, D, r = I.K, I.D, I.r
     for i in range(f0, N):
         s = 0.0
-        for j in range(i + 1):
+        for j in range(N):                    # D symmetric on the free rows (damping_symmetrize)
             s += D[i, j] * y[v0 + j]
-        for j in range(i + 1, N):
-            s += D[j, i] * y[v0 + j]
         r[i] = -hg * s
     for i in range(f0, N):                    # K z = r
         s = r[i]
@@ -411,10 +409,8 @@ def damping_rates(y, n: int, f0: int, A, I, out) -> None:
     D = I.D
     for i in range(f0, 3 * n):
         s = 0.0
-        for j in range(i + 1):                # D symmetric, its lower triangle formed
+        for j in range(3 * n):                # D symmetric on the free rows (damping_symmetrize)
             s += D[i, j] * y[v0 + j]
-        for j in range(i + 1, 3 * n):
-            s += D[j, i] * y[v0 + j]
         seg = i // 3
         out[v0 + i] = -s / (A.inertia[seg] if i % 3 == 2 else A.mass[seg])
 
