@@ -94,7 +94,7 @@ def hill_tension(L: float, Ldot: float, fmax: float, lopt: float, damping: float
     return f if f > 0.0 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def element_tension(law: int, L: float, Ldot: float, L0: float, k: float, area: float, c: float,
                     consts, p0: float, p1: float, act: float) -> float:
     """Tension (N) of one element of length L (m), rate Ldot (m/s), rest length L0; k its
@@ -319,7 +319,7 @@ def element_forces(y, n: int, A, cs, Q, tension, strain, P=None, I=None, rb: int
         Q[3 * sb + 2] -= torque(obx, obz, fx, fz)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def tension_rate_slope(law: int, L: float, Ldot: float, L0: float, k: float, area: float,
                        c: float, consts, p0: float, p1: float, act: float) -> float:
     """∂F/∂L̇ (N s/m) of :func:`element_tension` at (L, L̇): the damping an element adds at this
