@@ -18,7 +18,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .elements import element_forces
+from .damping import damping_clear, damping_symmetrize
+from .elements import element_forces, max_pieces
 from .facets import facet_forces
 from .kinematics import segment_trig, torque
 from .laws import (C_DELAY, C_FEEDBACK_RATE, C_ONSET_ACCEL, C_ONSET_FILTER, C_TAU_ACT, C_TAU_DEACT,
@@ -51,6 +52,7 @@ class Scratch(NamedTuple):
     fc_depth: np.ndarray   # (nf,) contact penetrations, m
     fc_app: np.ndarray     # (nf, 4) resultant on the upper segment (N) and a point of its line (m)
     cand: np.ndarray       # (4, 7) contact candidates of one pair and their velocities (facets)
+    path: np.ndarray       # (max pieces, 6) the pieces of one element's path (elements)
 
 
 def state_size(arrays) -> int:
@@ -65,7 +67,7 @@ def make_scratch(arrays, stages: int) -> Scratch:
     ne, nf = arrays.el_law.shape[0], arrays.fc_k.shape[0]
     return Scratch(np.zeros((stages, m)), np.zeros(m), np.zeros(3 * n), np.zeros((n, 2)),
                    np.zeros(ne), np.zeros(ne), np.zeros(nf), np.zeros(nf), np.zeros((nf, 4)),
-                   np.zeros((4, 7)))
+                   np.zeros((4, 7)), np.zeros((max_pieces(arrays.el_via), 6)))
 
 
 @njit(cache=True, error_model="numpy")
@@ -102,16 +104,26 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
 
 
 @njit(cache=True, error_model="numpy")
-def rhs(y, u, O, A, S, ydot):
-    """dy/dt into ``ydot``; generalised forces into S.Q; element and contact results into S."""
+def rhs(y, u, O, A, S, ydot, I=None, rb: int = 0):
+    """dy/dt into ``ydot``; generalised forces into S.Q; element and contact results into S.
+
+    With the IMEX scratch I (integrators.ImexScratch), also the damping matrix at y into I.D
+    (:func:`headneck.mechanics.integrators.damping_matrix`; rb: the first free segment), built in
+    the same walk over the elements and contacts (I None, the default: compiled out)."""
     n = A.mass.shape[0]
     Q = S.Q
     for i in range(3 * n):
         Q[i] = 0.0
     cs = S.cs
     segment_trig(y, n, cs)
-    element_forces(y, n, A, cs, Q, S.tension, S.strain)
-    facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
+    if I is not None:
+        damping_clear(I.D, I.mark)
+        element_forces(y, n, A, cs, Q, S.tension, S.strain, S.path, I, rb)
+        facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand, I, rb)
+        damping_symmetrize(I.D, 3 * rb)
+    else:
+        element_forces(y, n, A, cs, Q, S.tension, S.strain, S.path)
+        facet_forces(y, n, A, cs, Q, S.fc_force, S.fc_depth, S.fc_app, S.cand)
     h = n - 1                                            # head impact force at a head point
     c, s = cs[h, 0], cs[h, 1]
     ox, oz = O.impact_x * c + O.impact_z * s, -O.impact_x * s + O.impact_z * c
