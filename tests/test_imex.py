@@ -192,19 +192,29 @@ def test_implicit_part_is_the_models_damping():
     for i in (50, 104):
         y = np.ascontiguousarray(r.states[i])
         u = np.ascontiguousarray(pad_inputs(sc.inputs(np.array([r.time[i]])))[0])
-        J = np.zeros((3 * n, 3 * n))
-        for j in range(3 * n):
-            yp, ym, fp, fm = y.copy(), y.copy(), np.zeros_like(y), np.zeros_like(y)
-            yp[3 * n + j] += 1e-6
-            ym[3 * n + j] -= 1e-6
-            rhs(yp, u, O, A, S, fp)
-            rhs(ym, u, O, A, S, fm)
-            J[:, j] = (fp - fm)[3 * n:6 * n] / 2e-6
+        def jac(eps):
+            J = np.zeros((3 * n, 3 * n))
+            for j in range(3 * n):
+                yp, ym, fp, fm = y.copy(), y.copy(), np.zeros_like(y), np.zeros_like(y)
+                yp[3 * n + j] += eps
+                ym[3 * n + j] -= eps
+                rhs(yp, u, O, A, S, fp)
+                rhs(ym, u, O, A, S, fm)
+                J[:, j] = (fp - fm)[3 * n:6 * n] / (2 * eps)
+            return -(mass[:, None] * J)[f0:]
         segment_trig(y, n, S.cs)
         damping_matrix(y, n, O.rigid_base, A, S.cs, I)
         D = np.tril(I.D) + np.tril(I.D, -1).T          # its lower triangle is formed
         assert np.abs(D).max() > 1e3
-        assert np.abs(-(mass[:, None] * J)[f0:] - D[f0:]).max() < 1e-8 * np.abs(D).max()
+        tol = 1e-8 * np.abs(D).max()
+        # a velocity within the differencing step of a switch of the laws (a loading-only rate
+        # factor at zero strain rate, a contact opening) makes the central difference straddle
+        # it; such a column is told by the two steps' disagreement and is left out (at most
+        # the 6 velocity columns of the two segments one element joins)
+        Ja, Jb = jac(1e-6), jac(2.5e-7)
+        smooth = np.abs(Ja - Jb).max(axis=0) < tol
+        assert smooth.sum() >= 3 * n - 6, f"{3 * n - smooth.sum()} columns straddle a switch"
+        assert np.abs(Jb - D[f0:])[:, smooth].max() < tol
         # the step builds D in its first stage's evaluation: the same D, and the same rates as
         # rhs alone, to the bit (the walk that builds D does not touch the forces' arithmetic)
         f1, f2 = np.zeros_like(y), np.zeros_like(y)
