@@ -10,7 +10,7 @@ from headneck import Simulator, compile_model, load_parameters, simulate
 from headneck.mechanics.elements import (element_forces, element_tension, hill_force_velocity, hill_tension,
                                          toe_linear_force, toe_rate_factor)
 from headneck.mechanics.kinematics import segment_trig
-from headneck.mechanics.laws import (C_HILL_AF, C_HILL_FLEN, C_TAU_ACT, C_DELAY, C_ONSET_FILTER, C_ONSET_ACCEL,
+from headneck.mechanics.laws import (C_HILL_AF, C_HILL_FLEN, C_TAU_ACT, C_TAU_DEACT, C_DELAY, C_ONSET_FILTER, C_ONSET_ACCEL,
                                      C_TOE_GAIN, C_TOE_REF, LAW_TOE)
 
 G = 9.80665
@@ -175,6 +175,33 @@ def test_reflex_fires_after_the_delay_from_a_synthetic_onset(active):
     fire = onset + c[C_DELAY]
     assert np.all(np.abs(a[r.time < fire - 2e-4] - base) < 1e-12)
     assert a[np.searchsorted(r.time, fire + 0.01)] > base + 0.2
+
+
+@pytest.mark.parametrize("dt, method", [(None, None), (2.5e-4, None), (2.5e-4, "DOPRI5")])
+def test_onset_and_reflex_are_located_inside_a_step(active, dt, method):
+    """The latch starts at the filter's crossing and the activation follows its exact solution
+    from the reflex time, at the set's step and at a coarser one (dynamics.switch_correction;
+    stage-sampled, both are first order: the onset up to a step late); with an embedded pair
+    too, whose steps the tolerances set."""
+    from scipy.optimize import brentq
+    c = active.arrays.consts
+    dt = active.dt if dt is None else dt
+    t0, J, tau = 0.020, 5000.0, c[C_ONSET_FILTER]                 # a torso ramp, 5000 m/s³
+    m = lambda t: J * ((t - t0) - tau * (1.0 - math.exp(-(t - t0) / tau)))   # its filter
+    onset = brentq(lambda t: m(t) - c[C_ONSET_ACCEL], t0 + 1e-6, t0 + 0.1, xtol=1e-15)
+    fire = onset + c[C_DELAY]
+
+    def inputs(t):
+        t = np.atleast_1d(t)
+        return np.array([[-J * max(x - t0, 0.0), 0, 0, 0, 0] for x in t])
+    r = simulate(active, inputs, fire + 0.03, dt=dt, record_dt=dt, method=method)
+    after = r.time > onset + dt
+    assert np.max(np.abs(r.states[after, -1] - (r.time[after] - onset))) < 0.01 * dt
+    lvl, base = active.arrays.act_level[1], active.arrays.act_base[1]
+    rate = lvl / c[C_TAU_ACT] + (1.0 - lvl) / c[C_TAU_DEACT]      # a' = (u − a) rate
+    w = r.time > fire + dt
+    exact = lvl + (base - lvl) * np.exp(-rate * (r.time[w] - fire))
+    assert np.max(np.abs(r["activation.extensors"][w] - exact)) < 5e-4
 
 
 def test_reflex_never_fires_on_a_quiet_input(active):

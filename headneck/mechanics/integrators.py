@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .dynamics import N_INPUTS, Options, Scratch, make_scratch, rhs  # noqa: F401  (Scratch re-exported)
+from .dynamics import N_INPUTS, Options, Scratch, make_scratch, rhs, switch_correction  # noqa: F401  (Scratch re-exported)
 
 
 class Tableau(NamedTuple):
@@ -170,8 +170,11 @@ def rk_steps(y, h: float, nsteps: int, U, O, A, tA, tb, S, rec_every: int, Y):
     if rec_every > 0:
         Y[0, :] = y
         row = 1
+    y0 = np.empty_like(y)
     for step in range(nsteps):
+        y0[:] = y
         rk_step(y, h, U[step], O, A, tA, tb, S)
+        switch_correction(y0, y, h, n, O, A)
         bad = check_state(y, n)
         if bad >= 0:
             return step + 1, bad
@@ -278,6 +281,7 @@ def rk_adaptive(y, t0: float, t_rec, Y, h: float, Ut0: float, Udt: float, U, O, 
                 err += z * z
             err = math.sqrt(err / m)
             if err <= 1.0:                     # accept (a NaN error is a rejection)
+                moved = switch_correction(y, yerr, hs, n, O, A)
                 for j in range(m):
                     y[j] = yerr[j]
                 t = t_end if last else t + hs
@@ -288,7 +292,7 @@ def rk_adaptive(y, t0: float, t_rec, Y, h: float, Ut0: float, Udt: float, U, O, 
                 if fsal:                           # k_s = f(t + h, y_new): the next k_1
                     for j in range(m):
                         S.k[0, j] = S.k[s - 1, j]
-                have_k0 = fsal
+                have_k0 = fsal and not moved       # a located switch moved y: evaluate afresh
                 fac = 5.0 if err == 0.0 else min(5.0, max(0.2, 0.9 * err ** expo))
                 if last_rejected and fac > 1.0:
                     fac = 1.0
@@ -471,8 +475,11 @@ def imex_steps(y, h: float, nsteps: int, U, O, A, tA, tAI, tb, S, I, rec_every: 
     if rec_every > 0:
         Y[0, :] = y
         row = 1
+    y0 = np.empty_like(y)
     for step in range(nsteps):
+        y0[:] = y
         imex_step(y, h, U[step], O, A, tA, tAI, tb, S, I)
+        switch_correction(y0, y, h, n, O, A)
         bad = check_state(y, n)
         if bad >= 0:
             return step + 1, bad
