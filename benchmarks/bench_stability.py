@@ -2,9 +2,10 @@
 """Stability limit and step-size convergence study of the built-in parameter sets (issue 12).
 
     python benchmarks/bench_stability.py [--sets active reber1979] [--json PATH] [--no-convergence]
+                                         [--scenarios nbdl-15g-1635 ...] [--steps 1e-4 2e-4 ...]
 
-For each set, on scenario nbdl-15g-1635 (the NBDL 15 g frontal sled, gravity on, from the
-settled equilibrium):
+For each set and scenario (default nbdl-15g-1635, the NBDL 15 g frontal sled, gravity on, from
+the settled equilibrium):
 
 1. **Eigenvalues of the linearised system** at rest (the settled initial state) and at peak load
    (the states at 100, 104, 120, 140 and 160 ms): a central-difference
@@ -17,8 +18,8 @@ settled equilibrium):
    imaginary axis 2.828), found by bisection along each eigenvalue's ray. The states are those of
    a run at a quarter of the set's step (104 ms: the C1-C2 contact and the reflex-driven
    suboccipital muscles loaded, the stiffest instant of the run).
-2. **Convergence study**: RK4 at dt in {2e-4, 1.25e-4, 1e-4, 5e-5, 2.5e-5} (a diverged run is
-   reported as such) against the adaptive reference
+2. **Convergence study**: the set's method at dt in {2e-4, 1.25e-4, 1e-4, 5e-5, 2.5e-5} (or
+   ``--steps``; a diverged run is reported as such) against the adaptive reference
    (scipy DOP853, rtol 1e-10, atol 1e-12, inputs at the solver's own times), over the first
    ``--duration`` s (default 0.2 s): the largest error of head rotation (rad) and of the head CG
    position (m) at the 1 ms records, relative to the range of each, and of the head CG
@@ -92,14 +93,15 @@ def summarize(lams: np.ndarray) -> dict:
             "rk4_limit_s": rk4_limit(lams)}
 
 
-def study(set_name: str, duration: float, convergence: bool) -> dict:
+def study(set_name: str, duration: float, convergence: bool, scenario: str = SCENARIO,
+          steps: tuple[float, ...] = STEPS) -> dict:
     from headneck import Simulator, compile_model, load_parameters, simulate
     from headneck.mechanics.dynamics import rhs
     from headneck.mechanics.reference import solve_reference
     from headneck.scenarios import get_scenario
     from headneck.mechanics.simulator import pad_inputs
 
-    sc = get_scenario(SCENARIO)
+    sc = get_scenario(scenario)
     model = compile_model(load_parameters(set_name))
     kw = dict(impact_point=sc.impact_point, gravity=sc.gravity, rigid_base=sc.rigid_base)
     sim = Simulator(model, **kw)
@@ -114,7 +116,8 @@ def study(set_name: str, duration: float, convergence: bool) -> dict:
             return out
         return f
 
-    res: dict = {"set": set_name, "dt_default_s": model.dt, "n_state": model.n_state}
+    res: dict = {"set": set_name, "scenario": scenario, "dt_default_s": model.dt,
+                 "method": model.method, "n_state": model.n_state}
     # the onset latch (time since the onset, the last state of a set with drives) is a switch,
     # not a continuous state: its column is left out of the Jacobian
     latch = model.n_state - 1 if model.drive_names else None
@@ -152,7 +155,7 @@ def study(set_name: str, duration: float, convergence: bool) -> dict:
     rng = {k: float(np.ptp(Oref[:, i])) for k, i in ih.items()}
     peak_a = float(np.max(np.abs(Oref[:, ih["head.a_res"]])))
     rows = []
-    for dt in STEPS:
+    for dt in steps:
         row = {"dt_s": dt}
         try:
             simulate(model, sc.inputs, 0.01, dt=dt, record_dt=rec, **kw)    # warm
@@ -182,10 +185,13 @@ def main(argv=None) -> int:
     ap.add_argument("--sets", nargs="+", default=["active", "reber1979"])
     ap.add_argument("--duration", type=float, default=0.2)
     ap.add_argument("--no-convergence", action="store_true")
+    ap.add_argument("--scenarios", nargs="+", default=[SCENARIO])
+    ap.add_argument("--steps", nargs="+", type=float, default=list(STEPS))
     ap.add_argument("--json", type=Path, default=ROOT / "benchmarks" / "results" / "stability.json")
     args = ap.parse_args(argv)
-    out = {"scenario": SCENARIO, "sets": [study(s, args.duration, not args.no_convergence)
-                                           for s in args.sets]}
+    out = {"scenarios": args.scenarios,
+           "sets": [study(s, args.duration, not args.no_convergence, sc, tuple(args.steps))
+                    for s in args.sets for sc in args.scenarios]}
     return emit(out, args.json)
 
 
