@@ -12,6 +12,7 @@ units; ``python tools/variants.py NAME[:key=value,...] ...`` applies them in ord
     python tools/variants.py drives:tau_act=0.02 --scenario cfc=20
     python tools/variants.py muscle_damping:factor=2.78
     python tools/variants.py segment:name=head,inertia=0.0178
+    python tools/variants.py strut:length=0.1 muscle_scale:factor=0.6,drive=extensors,on=head
 
 Nothing here is shipped: a variant that meets more targets goes into tools/make_active.py.
 """
@@ -144,7 +145,23 @@ def paom_myklebust(ps: ParameterSet, failure_force: float = 83.0, failure: float
         if g.name == "PAOM.C0_C1" else g for g in ps.ligaments))
 
 
-VARIANTS = {f.__name__: f for f in (strut, facet_length, stop_modulus, muscle_damping, segment, hill, drives, paom_myklebust)}
+def muscle_scale(ps: ParameterSet, factor: float = 1.0, drive: str = "extensors",
+                 on: str = "head", prefix: str = "") -> ParameterSet:
+    """The cross-section (so F_max = sigma_max A) of every Hill muscle of ``drive`` with an end
+    on segment ``on`` (on "": any) whose name starts with ``prefix`` times ``factor``; its
+    parallel damping C = eta A / L0 with it."""
+    out = []
+    for mu in ps.muscles:
+        if (mu.drive == drive and (not on or on in (mu.a.segment, mu.b.segment))
+                and mu.name.startswith(prefix)):
+            mu = dc.replace(mu, area=Value(mu.area.value * factor, PROBE),
+                            damping=Value(mu.damping.value * factor, PROBE))
+        out.append(mu)
+    return dc.replace(ps, muscles=tuple(out))
+
+
+VARIANTS = {f.__name__: f for f in (strut, facet_length, stop_modulus, muscle_damping, segment, hill, drives,
+                                      paom_myklebust, muscle_scale)}
 
 
 def _pairs(items) -> dict[str, float | str]:
