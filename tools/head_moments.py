@@ -1,0 +1,108 @@
+"""Moments (N m, flexion +) on the head about the C0-C1 joint centre (the occipital_condyle
+landmark), by element group, at 60-160 ms of an NBDL run: which muscles, ligaments and contacts
+hold the head on C1 (docs/validation_notes.md, session 12). A probe, not shipped.
+
+    python tools/head_moments.py 1637 [VARIANT ...]      (tools/variants.py specs)
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import variants as V  # noqa: E402  (tools/ is not a package)
+
+from headneck import Simulator, compile_model, simulate  # noqa: E402
+from headneck.mechanics.dynamics import rhs  # noqa: E402
+from headneck.mechanics.kinematics import rotate, torque  # noqa: E402
+from headneck.mechanics.simulator import pad_inputs  # noqa: E402
+from headneck.scenarios import NBDL_PREFIX, get_scenario  # noqa: E402
+
+G0 = 9.80665
+TIMES_MS = (60, 80, 100, 120, 140, 160)
+
+
+def point(y: np.ndarray, seg: int, rx: float, rz: float) -> np.ndarray:
+    """Global position (m) of the local point (rx, rz) of segment seg (Eq. 1)."""
+    ox, oz = rotate(y[3 * seg + 2], rx, rz)
+    return np.array([y[3 * seg] + ox, y[3 * seg + 1] + oz])
+
+
+def moment(r: np.ndarray, f: np.ndarray) -> float:
+    """Moment (N m, flexion +) of force f (N) at arm r (m): torque()'s convention (Eq. 7)."""
+    return torque(r[0], r[1], f[0], f[1])
+
+
+def head_moments(model, S, y: np.ndarray, c: np.ndarray) -> dict[str, float]:
+    """{group: moment on the head about c}, the element tensions and contact forces in S (an
+    rhs evaluation at y); elements by drive and name prefix, contacts by name, and gravity."""
+    A, names = model.arrays, model.element_names
+    h = A.mass.shape[0] - 1
+    out: dict[str, float] = {}
+    for e, name in enumerate(names):
+        F = S.tension[e]
+        if F == 0.0:
+            continue
+        v0, v1 = A.el_via[e], A.el_via[e + 1]
+        nodes = ([(A.el_seg[e, 0], A.el_r[e, 0], A.el_r[e, 1])]
+                 + [(A.via_seg[j], A.via_r[j, 0], A.via_r[j, 1]) for j in range(v0, v1)]
+                 + [(A.el_seg[e, 1], A.el_r[e, 2], A.el_r[e, 3])])
+        P = [point(y, sg, rx, rz) for sg, rx, rz in nodes]
+        m = 0.0
+        for j in range(len(P) - 1):      # each piece pulls its two nodes together
+            d = P[j + 1] - P[j]
+            L = float(np.hypot(*d))
+            if L == 0.0:
+                continue
+            if nodes[j][0] == h:
+                m += moment(P[j] - c, F * d / L)
+            if nodes[j + 1][0] == h:
+                m += moment(P[j + 1] - c, -F * d / L)
+        if m != 0.0:
+            d = A.el_drive[e]
+            key = (model.drive_names[d] + ":" if d >= 0 else "") + name.split(".")[0]
+            out[key] = out.get(key, 0.0) + m
+    for f, cn in enumerate(model.contact_names):
+        if A.fc_seg[f, 0] == h and S.fc_force[f] > 0.0:   # fc_app: the force on the upper segment
+            fx, fz, px, pz = S.fc_app[f]
+            out["contact:" + cn] = out.get("contact:" + cn, 0.0) + moment(np.array([px, pz]) - c,
+                                                                          np.array([fx, fz]))
+    out["gravity"] = moment(point(y, h, 0.0, 0.0) - c, np.array([0.0, -A.mass[h] * G0]))
+    return out
+
+
+def main(argv: list[str]) -> int:
+    sid, specs = argv[0], argv[1:]
+    sc = get_scenario(f"{NBDL_PREFIX}{sid}")
+    model = compile_model(V.apply("active", specs))
+    kw = dict(impact_point=sc.impact_point, gravity=sc.gravity, rigid_base=sc.rigid_base)
+    r = simulate(model, sc.inputs, 0.2, record_dt=1e-3, **kw)
+    sim = Simulator(model, **kw)
+    h = model.arrays.mass.shape[0] - 1
+    lm = next(l for l in model.params.landmarks if l.name == "occipital_condyle")
+    c01_0 = r.states[0, 3 * h + 2] - r.states[0, 3 * (h - 1) + 2]
+    for tms in TIMES_MS:
+        y = np.ascontiguousarray(r.states[tms])
+        u = np.ascontiguousarray(pad_inputs(sc.inputs(np.array([r.time[tms]]))[0]))
+        yd = np.zeros(model.n_state)
+        rhs(y, u, sim.options, model.arrays, sim._scratch, yd)
+        c = point(y, h, lm.point.x, lm.point.z)
+        M = head_moments(model, sim._scratch, y, c)
+        n = model.arrays.mass.shape[0]           # the check: Σ M = I α + (r_G − c) × m a_G
+        a_g = np.array([yd[3 * n + 3 * h], yd[3 * n + 3 * h + 1]])
+        dH = (model.arrays.inertia[h] * yd[3 * n + 3 * h + 2]
+              + moment(point(y, h, 0.0, 0.0) - c, model.arrays.mass[h] * a_g))
+        ext = [kv for kv in sorted(M.items(), key=lambda kv: kv[1])[:5] if kv[1] < 0]
+        flx = [kv for kv in sorted(M.items(), key=lambda kv: -kv[1])[:5] if kv[1] > 0]
+        c01 = np.degrees(y[3 * h + 2] - y[3 * (h - 1) + 2] - c01_0)
+        print(f"{tms} ms C0-C1 {c01:+.1f} deg, sum {sum(M.values()):+.1f} N m (I α + r × m a "
+              f"{dH:+.1f}) | extending: "
+              + ", ".join(f"{k} {v:+.1f}" for k, v in ext) + " | flexing: "
+              + ", ".join(f"{k} {v:+.1f}" for k, v in flx))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
