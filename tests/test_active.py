@@ -1,6 +1,7 @@
 """The active neck's laws and drives (docs/model.md section 11): Hill muscle, activation
 dynamics and reflex, toe-and-linear ligament, gravity equilibrium, the ISO/TS 18571 rating, and
 the NBDL targets as regression tests."""
+import dataclasses
 import math
 
 import numpy as np
@@ -177,31 +178,55 @@ def test_reflex_fires_after_the_delay_from_a_synthetic_onset(active):
     assert a[np.searchsorted(r.time, fire + 0.01)] > base + 0.2
 
 
-@pytest.mark.parametrize("dt, method", [(None, None), (2.5e-4, None), (2.5e-4, "DOPRI5")])
-def test_onset_and_reflex_are_located_inside_a_step(active, dt, method):
+def _with_delay(model, delay):
+    """The model with its reflex delay (s) replaced."""
+    c = model.arrays.consts.copy()
+    c[C_DELAY] = delay
+    return dataclasses.replace(model, arrays=model.arrays._replace(consts=c))
+
+
+@pytest.mark.parametrize("dt, delay_steps", [(None, None), (2.5e-4, None), (None, 0.5)])
+def test_onset_and_reflex_are_located_inside_a_step(active, dt, delay_steps):
     """The latch starts at the filter's crossing and the activation follows its exact solution
-    from the reflex time, at the set's step and at a coarser one (dynamics.switch_correction;
-    stage-sampled, both are first order: the onset up to a step late); with an embedded pair
-    too, whose steps the tolerances set."""
+    from the reflex time (dynamics.switch_correction; stage-sampled, both are first order: the
+    onset up to a step late, the activation off by h × its rate jump): at the set's step, at a
+    coarser one, and with a delay of half a step (onset and reflex in one step), the onset at
+    0.61 of a step."""
     from scipy.optimize import brentq
-    c = active.arrays.consts
     dt = active.dt if dt is None else dt
-    t0, J, tau = 0.020, 5000.0, c[C_ONSET_FILTER]                 # a torso ramp, 5000 m/s³
-    m = lambda t: J * ((t - t0) - tau * (1.0 - math.exp(-(t - t0) / tau)))   # its filter
-    onset = brentq(lambda t: m(t) - c[C_ONSET_ACCEL], t0 + 1e-6, t0 + 0.1, xtol=1e-15)
+    model = active if delay_steps is None else _with_delay(active, delay_steps * dt)
+    c = model.arrays.consts
+    J, tau = 5000.0, c[C_ONSET_FILTER]                          # a torso ramp, 5000 m/s³
+    m = lambda x: J * (x - tau * (1.0 - math.exp(-x / tau)))    # its filter, x after the start
+    lag = brentq(lambda x: m(x) - c[C_ONSET_ACCEL], 1e-9, 1.0, xtol=1e-15)
+    t0 = 0.020 + 0.61 * dt - lag % dt
+    onset = t0 + lag
     fire = onset + c[C_DELAY]
 
     def inputs(t):
         t = np.atleast_1d(t)
         return np.array([[-J * max(x - t0, 0.0), 0, 0, 0, 0] for x in t])
-    r = simulate(active, inputs, fire + 0.03, dt=dt, record_dt=dt, method=method)
+    r = simulate(model, inputs, fire + 0.03, dt=dt, record_dt=dt)
     after = r.time > onset + dt
     assert np.max(np.abs(r.states[after, -1] - (r.time[after] - onset))) < 0.01 * dt
-    lvl, base = active.arrays.act_level[1], active.arrays.act_base[1]
+    lvl, base = model.arrays.act_level[1], model.arrays.act_base[1]
     rate = lvl / c[C_TAU_ACT] + (1.0 - lvl) / c[C_TAU_DEACT]      # a' = (u − a) rate
-    w = r.time > fire + dt
-    exact = lvl + (base - lvl) * np.exp(-rate * (r.time[w] - fire))
-    assert np.max(np.abs(r["activation.extensors"][w] - exact)) < 5e-4
+    exact = np.where(r.time <= fire, base, lvl + (base - lvl) * np.exp(-rate * (r.time - fire)))
+    assert np.max(np.abs(r["activation.extensors"] - exact)) < 2e-5 * (dt / 1e-4) ** 2
+
+
+@pytest.mark.parametrize("above", [1e-3, -1e-3])
+def test_onset_that_peaks_inside_a_step_still_fires(active, above):
+    """A torso acceleration that stops 0.6 of a step in, sized so that its filter peaks
+    ``above`` (relative) over the onset threshold inside that step: the latch fires if and only
+    if the peak is above (a latch that a stage fired is kept when m ends the step below)."""
+    c = active.arrays.consts
+    tau, thr, h = c[C_ONSET_FILTER], c[C_ONSET_ACCEL], active.dt
+    t_stop = 0.0100 + 0.6 * h
+    a = thr / (1.0 - math.exp(-t_stop / tau)) * (1.0 + above)   # the exact filter peaks here
+    r = _run(active, lambda t: [-(a if t < t_stop else 0.0), 0, 0, 0, 0], T=0.05)
+    assert (r.states[-1, -1] > 0.0) == (above > 0)
+    assert (r["activation.extensors"][-1] > 0.1) == (above > 0)
 
 
 def test_reflex_never_fires_on_a_quiet_input(active):

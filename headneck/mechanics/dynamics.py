@@ -107,17 +107,20 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
 def switch_correction(y0, y, h: float, n: int, O, A) -> bool:
     """The two switches of the reflex located inside a step of size h (s) from y0 to y, in
     place in y. The stages see a switch only at their own times, so a step that holds one is
-    first-order accurate there (the onset up to a step late, the activation off by up to
-    h × its rate jump); here each is put at its time:
+    first-order accurate there (the onset up to a step late or early, the activation off by up
+    to h × its rate jump); here each is put at its time:
 
-    - the onset: if the filtered torso acceleration m crossed onset_accel during the step (the
-      latch s 0 at its start, m above the threshold at its end), s = the time since the
-      crossing, found by linear interpolation of m over the step (second order in h); if only a
-      stage's state crossed it and m ends the step below it, the latch is undone (m is a filter
-      slower than the step, so it has not crossed yet);
+    - the onset: if the filtered torso acceleration m crossed onset_accel during the step
+      (m0 < threshold < m1) while the latch s is less than a step old (not fired, or fired by a
+      stage's state a step early, or left slightly below 0 by the ARK4 weights, which are not
+      all > 0), s = the time since the crossing, found by linear interpolation of m over the
+      step (second order in h). A latch that a stage fired while m ends the step below the
+      threshold is kept: m may have peaked above it inside the step;
     - the reflex: if s passed the delay during the step, each drive's activation is the exact
       solution of a' = (u − a)(u/τ_act + (1 − u)/τ_deact) with u the base up to the delay and
-      the drive's target from then on (its head-angle feedback taken at the step's end).
+      the drive's target from then on (its head-angle feedback taken at the step's end); if the
+      onset was moved and the step ends before the delay, the base phase's exact solution (a
+      stage after the moved onset may have seen s past a delay shorter than the step).
 
     Returns True if it changed y (the step's last stage then no longer matches its end)."""
     nd = A.act_base.shape[0]
@@ -126,29 +129,28 @@ def switch_correction(y0, y, h: float, n: int, O, A) -> bool:
     c = A.consts
     k = 6 * n
     m0, m1, thr = y0[k + nd], y[k + nd], c[C_ONSET_ACCEL]
-    changed = False
-    if y0[k + nd + 1] <= 0.0 and y[k + nd + 1] != 0.0 and m0 < thr:
-        # (a stage-weighted latch can even end a step below 0: the ARK4 weights are not all > 0)
-        if m1 > thr:
-            y[k + nd + 1] = h * (m1 - thr) / (m1 - m0)    # h (1 − θ) after the crossing
-            changed = True
-        elif h < c[C_ONSET_FILTER]:
-            # a stage's state overshot the threshold, the step's end is below it: the filter
-            # (slower than a step) has not crossed yet, the latch waits for the step that does
-            y[k + nd + 1] = 0.0
-            changed = True
-    s0, s1, delay = y0[k + nd + 1], y[k + nd + 1], c[C_DELAY]
-    if O.external_activation or not (s0 <= delay < s1):
-        return changed
+    s0, delay = y0[k + nd + 1], c[C_DELAY]
+    moved = s0 < h and m0 < thr < m1
+    if moved:
+        y[k + nd + 1] = h * (m1 - thr) / (m1 - m0)        # h (1 − θ) after the crossing
+    s1 = y[k + nd + 1]
+    if O.external_activation or s0 > delay:
+        return moved
+    before = s1 <= delay                                   # the step ends before the reflex
+    if before and not moved:
+        return False
     hd = n - 1
     err = (y[3 * hd + 2] - y[2]) + c[C_FEEDBACK_RATE] * (y[3 * n + 3 * hd + 2] - y[3 * n + 2])
+    t_sw = h if before else h - (s1 - delay)               # from the step's start to the switch
     for j in range(nd):
         ub = A.act_base[j]
-        ut = min(1.0, max(0.0, A.act_level[j] + A.act_gain[j] * err))
         a = ub + (y0[k + j] - ub) * math.exp(-(ub / c[C_TAU_ACT] + (1.0 - ub) / c[C_TAU_DEACT])
-                                             * (h - (s1 - delay)))     # at the switch
-        y[k + j] = ut + (a - ut) * math.exp(-(ut / c[C_TAU_ACT] + (1.0 - ut) / c[C_TAU_DEACT])
-                                            * (s1 - delay))
+                                             * t_sw)
+        if not before:
+            ut = min(1.0, max(0.0, A.act_level[j] + A.act_gain[j] * err))
+            a = ut + (a - ut) * math.exp(-(ut / c[C_TAU_ACT] + (1.0 - ut) / c[C_TAU_DEACT])
+                                         * (s1 - delay))
+        y[k + j] = a
     return True
 
 
