@@ -16,7 +16,8 @@ import variants as V  # noqa: E402  (tools/ is not a package)
 
 from headneck import Simulator, compile_model, simulate  # noqa: E402
 from headneck.mechanics.dynamics import rhs  # noqa: E402
-from headneck.mechanics.kinematics import rotate, torque  # noqa: E402
+from headneck.mechanics.elements import path_node  # noqa: E402
+from headneck.mechanics.kinematics import rotate, segment_trig, torque  # noqa: E402
 from headneck.mechanics.simulator import pad_inputs  # noqa: E402
 from headneck.scenarios import NBDL_PREFIX, get_scenario  # noqa: E402
 
@@ -39,19 +40,20 @@ def head_moments(model, S, y: np.ndarray, c: np.ndarray) -> dict[str, float]:
     """{group: moment on the head about c}, the element tensions and contact forces in S (an
     rhs evaluation at y); elements by drive and name prefix, contacts by name, and gravity."""
     A, names = model.arrays, model.element_names
-    h = A.mass.shape[0] - 1
+    n = A.mass.shape[0]
+    h = n - 1
+    cs = np.zeros((n, 2))
+    segment_trig(y, n, cs)
     out: dict[str, float] = {}
     for e, name in enumerate(names):
         F = S.tension[e]
         if F == 0.0:
             continue
-        v0, v1 = A.el_via[e], A.el_via[e + 1]
-        nodes = ([(A.el_seg[e, 0], A.el_r[e, 0], A.el_r[e, 1])]
-                 + [(A.via_seg[j], A.via_r[j, 0], A.via_r[j, 1]) for j in range(v0, v1)]
-                 + [(A.el_seg[e, 1], A.el_r[e, 2], A.el_r[e, 3])])
-        P = [point(y, sg, rx, rz) for sg, rx, rz in nodes]
+        last = A.el_via[e + 1] - A.el_via[e] + 1          # nodes 0 .. last of its path
+        nodes = [path_node(y, n, A, e, j, last, cs) for j in range(last + 1)]
+        P = [np.array([nd[1], nd[2]]) for nd in nodes]
         m = 0.0
-        for j in range(len(P) - 1):      # each piece pulls its two nodes together
+        for j in range(last):             # each piece pulls its two nodes together
             d = P[j + 1] - P[j]
             L = float(np.hypot(*d))
             if L == 0.0:

@@ -70,6 +70,26 @@ def make_scratch(arrays, stages: int) -> Scratch:
                    np.zeros((4, 7)), np.zeros((max_pieces(arrays.el_via), 6)))
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def feedback_error(y, n: int, c) -> float:
+    """θ + T θ̇ (rad): the head's flexion relative to the torso (segment 0) and its rate times
+    the feedback rate time T, the input of the drives' head-angle feedback."""
+    h = n - 1
+    return (y[3 * h + 2] - y[2]) + c[C_FEEDBACK_RATE] * (y[3 * n + 3 * h + 2] - y[3 * n + 2])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def reflex_target(A, j: int, err: float) -> float:
+    """Drive j's excitation after the reflex: level_j + g_j err, clipped to 0-1."""
+    return min(1.0, max(0.0, A.act_level[j] + A.act_gain[j] * err))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def activation_rate(u: float, c) -> float:
+    """r(u) = u/τ_act + (1 − u)/τ_deact (1/s): a' = (u − a) r(u) (Winters & Stark 1985)."""
+    return u / c[C_TAU_ACT] + (1.0 - u) / c[C_TAU_DEACT]
+
+
 @njit(cache=True, error_model="numpy")
 def activation_rates(y, u, n: int, O, A, ydot) -> None:
     """Rates of the activation states (see the module docstring).
@@ -91,16 +111,15 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
     acc = math.sqrt(u[0] * u[0] + u[1] * u[1])
     ydot[k + nd] = (acc - m) / c[C_ONSET_FILTER]
     ydot[k + nd + 1] = 1.0 if (s > 0.0 or m > c[C_ONSET_ACCEL]) else 0.0
-    h = n - 1
-    err = (y[3 * h + 2] - y[2]) + c[C_FEEDBACK_RATE] * (y[3 * n + 3 * h + 2] - y[3 * n + 2])
+    err = feedback_error(y, n, c)
     for j in range(nd):
         if O.external_activation:
             uj = min(1.0, max(0.0, u[5 + j])) if j < N_EXTERNAL_ACTIVATIONS else A.act_base[j]
         elif s > c[C_DELAY]:    # after the reflex: the level plus the head-angle feedback
-            uj = min(1.0, max(0.0, A.act_level[j] + A.act_gain[j] * err))
+            uj = reflex_target(A, j, err)
         else:
             uj = A.act_base[j]
-        ydot[k + j] = (uj - y[k + j]) * (uj / c[C_TAU_ACT] + (1.0 - uj) / c[C_TAU_DEACT])
+        ydot[k + j] = (uj - y[k + j]) * activation_rate(uj, c)
 
 
 @njit(cache=True, error_model="numpy")
@@ -139,17 +158,14 @@ def switch_correction(y0, y, h: float, n: int, O, A) -> bool:
     before = s1 <= delay                                   # the step ends before the reflex
     if before and not moved:
         return False
-    hd = n - 1
-    err = (y[3 * hd + 2] - y[2]) + c[C_FEEDBACK_RATE] * (y[3 * n + 3 * hd + 2] - y[3 * n + 2])
+    err = feedback_error(y, n, c)
     t_sw = h if before else h - (s1 - delay)               # from the step's start to the switch
     for j in range(nd):
         ub = A.act_base[j]
-        a = ub + (y0[k + j] - ub) * math.exp(-(ub / c[C_TAU_ACT] + (1.0 - ub) / c[C_TAU_DEACT])
-                                             * t_sw)
+        a = ub + (y0[k + j] - ub) * math.exp(-activation_rate(ub, c) * t_sw)
         if not before:
-            ut = min(1.0, max(0.0, A.act_level[j] + A.act_gain[j] * err))
-            a = ut + (a - ut) * math.exp(-(ut / c[C_TAU_ACT] + (1.0 - ut) / c[C_TAU_DEACT])
-                                         * (s1 - delay))
+            ut = reflex_target(A, j, err)
+            a = ut + (a - ut) * math.exp(-activation_rate(ut, c) * (s1 - delay))
         y[k + j] = a
     return True
 
