@@ -28,7 +28,7 @@ def test_hill_isometric_force_at_optimal_length_is_sigma_max_pcsa(active):
     e = int(np.flatnonzero(A.el_drive >= 0)[0])
     fmax = ps.laws["hill"]["sigma_max"].value * A.el_area[e]
     assert A.el_k[e] == 0.0 and A.el_area[e] > 0.0      # a muscle has an area, no stiffness
-    T = hill_tension(A.el_L0[e], 0.0, A.el_p[e, 0], A.el_p[e, 1], 0.0, 1.0, A.consts)
+    T = hill_tension(A.el_L0[e], 0.0, A.el_L0[e], A.el_p[e, 0], A.el_p[e, 1], 0.0, 1.0, A.consts)
     assert T == pytest.approx(fmax, rel=1e-12) and fmax > 1.0
 
 
@@ -323,3 +323,39 @@ def test_a_muscles_share_scales_its_active_force_only(active):
     assert np.any(full - passive > 1.0)
     np.testing.assert_allclose(tensions(half, 0.0), passive, rtol=0, atol=1e-12)
     np.testing.assert_allclose(part - passive, 0.4 * (full - passive), rtol=1e-9, atol=1e-9)
+
+
+def test_a_muscles_fibre_fraction_puts_a_rigid_tendon_in_series(active):
+    """A Hill muscle with ``fibre`` r: optimal fibre length r L0 behind a rigid tendon of
+    (1 − r) L0 (Zajac 1989). At rest it gives F_max at full activation; lengthened by ΔL its
+    passive tension is the whole-fibre muscle's at ΔL / r, and at a rate L̇ its active tension
+    the whole-fibre muscle's at L̇ / r (the fibre takes all of the length change)."""
+    from headneck.mechanics.laws import P_HILL_LOPT
+    ps = load_parameters("active")
+    i = next(k for k, m in enumerate(ps.muscles) if m.law == "hill")
+    mus = list(ps.muscles)
+    mus[i] = dataclasses.replace(mus[i], fibre=dataclasses.replace(mus[i].area, value=0.4))
+    half = compile_model(dataclasses.replace(ps, muscles=tuple(mus)))
+    A, B = active.arrays, half.arrays
+    e = next(k for k in range(len(A.el_law)) if A.el_drive[k] >= 0 and A.el_L0[k] == B.el_L0[k]
+             and B.el_p[k, P_HILL_LOPT] != A.el_p[k, P_HILL_LOPT])
+    L0, fmax = A.el_L0[e], A.el_p[e, 0]
+    assert B.el_p[e, P_HILL_LOPT] == pytest.approx(0.4 * L0, rel=1e-15)
+
+    def T(arr, L, Ld, act):
+        return hill_tension(L, Ld, L0, arr.el_p[e, 0], arr.el_p[e, P_HILL_LOPT], 0.0, act, arr.consts)
+    assert T(B, L0, 0.0, 1.0) == pytest.approx(fmax, rel=1e-12)
+    dL = 0.05 * L0
+    assert T(B, L0 + dL, 0.0, 0.0) == pytest.approx(T(A, L0 + dL / 0.4, 0.0, 0.0), rel=1e-12)
+    assert T(B, L0 + dL, 0.0, 0.0) > 3 * T(A, L0 + dL, 0.0, 0.0) > 0.0
+    for Ld in (-0.2, -0.05, 0.05, 0.2):          # m/s, shortening and lengthening
+        assert T(B, L0, Ld, 1.0) == pytest.approx(T(A, L0, Ld / 0.4, 1.0), rel=1e-12)
+    # its stored passive energy (energy.spring_parts) is the integral of that passive tension
+    from headneck.mechanics.energy import spring_parts
+    L = B.el_L0.copy()
+    h = 1e-6
+    for x in (0.02, 0.05, 0.1):
+        Lp, Lm = L.copy(), L.copy()
+        Lp[e], Lm[e] = L0 * (1 + x) + h, L0 * (1 + x) - h
+        dE = (spring_parts(half, Lp)[0][e] - spring_parts(half, Lm)[0][e]) / (2 * h)
+        assert dE == pytest.approx(T(B, L0 * (1 + x), 0.0, 0.0), rel=1e-5)

@@ -284,3 +284,19 @@ def test_share_only_on_a_hill_muscle_and_inside_0_1(raw):
     act["muscles"][hill]["share"] = {"value": 1.5, "source": "test"}
     msg = _err(act)
     assert act["muscles"][hill]["name"] in msg and "share" in msg and "bounds" in msg
+
+
+def test_fibre_only_on_a_hill_muscle_and_in_0_1(raw):
+    """A muscle's fibre fraction (optional) exists only for the Hill law, in (0, 1]: 0 would be a
+    fibre of no length, which the law divides by."""
+    raw["muscles"][0]["fibre"] = {"value": 0.5, "source": "test"}
+    msg = _err(raw)
+    assert raw["muscles"][0]["name"] in msg and "fibre" in msg and "Hill" in msg
+    act = tomllib.loads((DEFAULT_FILE.parent / "active.toml").read_text())
+    hill = next(i for i, m in enumerate(act["muscles"]) if m.get("law") == "hill")
+    for bad in (0.0, 1.5, -0.1):
+        act["muscles"][hill]["fibre"] = {"value": bad, "source": "test"}
+        msg = _err(act)
+        assert act["muscles"][hill]["name"] in msg and "fibre" in msg and "bounds" in msg
+    act["muscles"][hill]["fibre"] = {"value": 0.5, "source": "test"}
+    assert parse_parameters(act, "f.toml").muscles[hill].fibre.value == 0.5

@@ -160,8 +160,44 @@ def muscle_scale(ps: ParameterSet, factor: float = 1.0, drive: str = "extensors"
     return dc.replace(ps, muscles=tuple(out))
 
 
+#: Optimal fibre length / (optimal fibre length + tendon slack length) per muscle of the OpenSim
+#: neck of Vasavada, Li & Delp 1998 as updated by Mortensen et al. (Mortensen2014_rigidTorso.osim,
+#: mjhmilla/kinematicPassengerModel: optimal_fiber_length, tendon_slack_length), by name prefix
+#: of this set's muscles (first match); muscles it does not have (interspinalis, multifidus,
+#: rectus capitis anterior and lateralis) keep 1.
+FIBRE = (("hyoid.digastric_anterior", 0.74), ("hyoid.geniohyoid", 0.86),
+         ("hyoid.mylohyoid_posterior", 0.67), ("hyoid.mylohyoid_anterior", 0.88),
+         ("hyoid.stylohyoid", 0.28), ("hyoid.digastric_posterior", 0.38),
+         ("hyoid.sternohyoid", 0.70), ("hyoid.sternothyroid", 0.70), ("hyoid.omohyoid", 0.70),
+         ("iliocostalis_cervicis", 0.76), ("levator_scapulae", 0.84),
+         ("longissimus_capitis", 0.75), ("longissimus_cervicis", 0.76),
+         ("longus_capitis", 0.48), ("longus_colli", 0.50),
+         ("obliquus_capitis_superior", 0.55), ("obliquus_capitis_inferior", 0.71),
+         ("rectus_capitis_posterior_major", 0.62), ("rectus_capitis_posterior_minor", 0.53),
+         ("scalenus_anterior", 0.44), ("scalenus_medius", 0.45), ("scalenus_posterior", 0.46),
+         ("semispinalis_capitis.C", 0.59), ("semispinalis_capitis.T", 0.50),
+         ("semispinalis_cervicis", 0.71),
+         ("splenius_capitis.C", 0.79), ("splenius_capitis.T", 0.54), ("splenius_cervicis", 0.47),
+         ("sternocleidomastoid.sternal", 0.66), ("sternocleidomastoid.clavicular", 0.75),
+         ("sternocleidomastoid.cleido_occipital", 0.61),
+         ("trapezius.occipital", 0.41), ("trapezius.", 0.55))
+
+
+def fibre(ps: ParameterSet, scale: float = 1.0) -> ParameterSet:
+    """Every Hill muscle's optimal fibre length a fraction of its rest length (FIBRE, times
+    ``scale``, at most 1), the rest a rigid tendon: the fibre's strain and rate per metre of
+    muscle rise by 1/fraction."""
+    out = []
+    for mu in ps.muscles:
+        r = next((f for pre, f in FIBRE if mu.name.startswith(pre)), None)
+        if mu.law == "hill" and r is not None:
+            mu = dc.replace(mu, fibre=Value(min(1.0, r * scale), PROBE))
+        out.append(mu)
+    return dc.replace(ps, muscles=tuple(out))
+
+
 VARIANTS = {f.__name__: f for f in (strut, facet_length, stop_modulus, muscle_damping, segment, hill, drives,
-                                      paom_myklebust, muscle_scale)}
+                                      paom_myklebust, muscle_scale, fibre)}
 
 
 def _pairs(items) -> dict[str, float | str]:

@@ -83,10 +83,13 @@ def hill_force_velocity(vt: float, a_f: float, f_len: float) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def hill_tension(L: float, Ldot: float, fmax: float, lopt: float, damping: float, act: float,
-                 consts) -> float:
-    """Hill muscle tension (N): F_max [a f_L f_V + f_PE] + C L̇, never pushing."""
-    lt = L / lopt
+def hill_tension(L: float, Ldot: float, L0: float, fmax: float, lopt: float, damping: float,
+                 act: float, consts) -> float:
+    """Hill muscle tension (N): F_max [a f_L f_V + f_PE] + C L̇, never pushing. L, L0: the
+    muscle-tendon length and its rest length (m); lopt the optimal fibre length (m), the fibre
+    at it in the rest posture behind a rigid tendon of slack length L0 − lopt (0 when the
+    fibre is the whole muscle)."""
+    lt = (L - (L0 - lopt)) / lopt           # fibre length / optimal (rigid tendon, Zajac 1989)
     vt = Ldot / (lopt * consts[C_HILL_VMAX])
     f = fmax * (act * hill_force_length(lt, consts[C_HILL_GAMMA])
                 * hill_force_velocity(vt, consts[C_HILL_AF], consts[C_HILL_FLEN])
@@ -107,7 +110,7 @@ def element_tension(law: int, L: float, Ldot: float, L0: float, k: float, area: 
     if law == LAW_DAMPER:
         return c * Ldot                          # linear dashpot, Eq. 6
     if law == LAW_HILL:
-        return hill_tension(L, Ldot, p0, p1, c, act, consts)    # p0, p1 = F_max, L_opt
+        return hill_tension(L, Ldot, L0, p0, p1, c, act, consts)   # p0, p1 = F_max, L_opt
     if law == LAW_TOE:                                         # p0, p1 = k, x0
         return toe_linear_force(L - L0, p0, p1) * toe_rate_factor(Ldot / L0, consts[C_TOE_GAIN],
                                                                   consts[C_TOE_REF])
@@ -329,7 +332,7 @@ def tension_rate_slope(law: int, L: float, Ldot: float, L0: float, k: float, are
     if law == LAW_DAMPER:
         return c
     if law == LAW_HILL:
-        if hill_tension(L, Ldot, p0, p1, c, act, consts) <= 0.0:
+        if hill_tension(L, Ldot, L0, p0, p1, c, act, consts) <= 0.0:
             return 0.0
         vt = Ldot / (p1 * consts[C_HILL_VMAX])
         a_f, f_len = consts[C_HILL_AF], consts[C_HILL_FLEN]
@@ -341,7 +344,7 @@ def tension_rate_slope(law: int, L: float, Ldot: float, L0: float, k: float, are
         else:
             kappa = (f_len - 1.0) * a_f / (1.0 + a_f)
             dfv = (f_len - 1.0) * kappa / ((vt + kappa) * (vt + kappa))
-        return (p0 * act * hill_force_length(L / p1, consts[C_HILL_GAMMA]) * dfv
+        return (p0 * act * hill_force_length((L - (L0 - p1)) / p1, consts[C_HILL_GAMMA]) * dfv
                 / (p1 * consts[C_HILL_VMAX]) + c)
     if law == LAW_MUSCLE:
         if element_tension(law, L, Ldot, L0, k, area, c, consts, p0, p1, act) <= 0.0:

@@ -72,7 +72,7 @@ def spring_parts(model: Model, L: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     k, x0, x = A.el_p[tl, P_TOE_K], A.el_p[tl, P_TOE_X0], (L - L0)[tl]
     e[tl] = np.where(x <= 2 * x0, k * x ** 3 / (12 * x0), 2 * k * x0 ** 2 / 3 + k * ((x - x0) ** 2 - x0 ** 2) / 2)
     hl = A.el_law == LAW_HILL
-    lt = L[hl] / A.el_p[hl, P_HILL_LOPT]
+    lt = (L[hl] - (L0[hl] - A.el_p[hl, P_HILL_LOPT])) / A.el_p[hl, P_HILL_LOPT]  # fibre (rigid tendon)
     kp, e0 = c[C_HILL_KPE], c[C_HILL_EPS0]
     ehill = A.el_p[hl, P_HILL_FMAX] * A.el_p[hl, P_HILL_LOPT] * (
         (e0 / kp) * (np.exp(kp * (lt - 1) / e0) - 1) - (lt - 1)) / (np.exp(kp) - 1) if kp > 0 else 0 * lt

@@ -188,8 +188,9 @@ def compile_model(ps: ParameterSet) -> Model:
                              for p, q in zip(path, path[1:])))      # unloaded initial state
         el_via[e + 1] = el_via[e] + len(path) - 2
         via += path[1:-1]
-        if law == LAW_HILL:        # F_max = σ_max PCSA; optimal length = the rest length
-            el_p[e, P_HILL_FMAX], el_p[e, P_HILL_LOPT] = sigma_max * area, el_L0[e]
+        if law == LAW_HILL:        # F_max = σ_max PCSA; the fibre at its optimal length at rest
+            fibre = el.fibre.value if el.fibre is not None else 1.0   # its share of the rest length
+            el_p[e, P_HILL_FMAX], el_p[e, P_HILL_LOPT] = sigma_max * area, fibre * el_L0[e]
             el_p[e, P_HILL_SHARE] = el.share.value if el.share is not None else 1.0
         elif law == LAW_TOE:
             el_p[e, P_TOE_K], el_p[e, P_TOE_X0] = el.stiffness.value, el.toe.value

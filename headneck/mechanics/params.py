@@ -44,6 +44,7 @@ BOUNDS: dict[str, tuple[float, float]] = {
     "plateau": (1.0, 10.0),           # eccentric force plateau, x F_max (Thelen 2003: 1.4-1.8)
     "time_constant": (0.0, 10.0),     # s, activation and filter time constants (lower end excluded)
     "delay": (0.0, 10.0),             # s, reflex delay
+    "fibre": (0.0, 1.0),              # optimal fibre length / muscle rest length (lower end excluded)
 }
 
 
@@ -105,6 +106,7 @@ class Muscle:
     drive: str = ""                  # activation drive of a Hill muscle (see [activation])
     via: tuple = ()                  # via points (Point) from a to b: a curved path (de Jager 1996)
     share: Value | None = None       # a Hill muscle's share of its drive's activation (0-1; default 1)
+    fibre: Value | None = None       # a Hill muscle's optimal fibre length / its rest length (0-1]; default 1: no tendon
 
 
 @dataclass(frozen=True)
@@ -210,7 +212,7 @@ class ParameterSet:
 # The schema of a parameter file: every table, key, type and bound, in one place
 # (headneck.schema checks a parsed file against it; cross-references are checked after).
 #: Bounds whose lower end is excluded: quantities the laws divide by or need strictly positive.
-OPEN_BELOW = frozenset({"positive", "time_constant"})
+OPEN_BELOW = frozenset({"positive", "time_constant", "fibre"})
 
 #: Bound of each law constant ([laws.<table>] and [activation]); "law" unless named here.
 CONSTANT_BOUNDS: dict[tuple[str, str], str] = {
@@ -293,7 +295,7 @@ ELEMENT_SCHEMA: dict[str, S.Array] = {
                                  "damping": _value("damping")},
                         {**_OPTION, "law": S.Str(tuple(_ELEMENT_LAWS["muscles"])),
                          "drive": S.Str(), "via": S.Array(_POINT, min_items=1, build=tuple),
-                         "share": _value("fraction")}),
+                         "share": _value("fraction"), "fibre": _value("fibre")}),
     "springs": _element(Spring, {"name": _NAME, "structure": S.Str(("disk", "facet", "thorax")),
                                  "level": S.Str(), **_ENDS, "stiffness": _value("stiffness")},
                         _OPTION),
@@ -379,6 +381,8 @@ def _check_references(fail: _Fail, doc: dict) -> None:
                     fail(where, need[0], f"law {el.law!r} needs {', '.join(need)}")
                 if kind == "muscles" and el.share is not None and el.law != "hill":
                     fail(where, "share", f"only a Hill muscle has a share of a drive (law {el.law!r})")
+                if kind == "muscles" and el.fibre is not None and el.law != "hill":
+                    fail(where, "fibre", f"only a Hill muscle has a fibre length (law {el.law!r})")
                 if el.law == "hill" and el.drive not in drives:
                     fail(where, "drive", f"{S.short(el.drive)} is not a drive of [activation.drives]; "
                                          f"drives: {sorted(drives) or 'none'}")
