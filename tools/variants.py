@@ -160,6 +160,17 @@ def muscle_scale(ps: ParameterSet, factor: float = 1.0, drive: str = "extensors"
     return dc.replace(ps, muscles=tuple(out))
 
 
+def dashpots(ps: ParameterSet, factor: float = 1.0, levels: str = "C0_C1+C1_C2",
+             structure: str = "") -> ParameterSet:
+    """The disk and facet dashpots (N s/m) at ``levels`` ("" every level) of ``structure``
+    ("disk", "facet"; "" both) times ``factor``."""
+    want = _levels(levels)
+    return dc.replace(ps, dampers=tuple(
+        dc.replace(d, damping=Value(d.damping.value * factor, PROBE))
+        if (want is None or d.level in want) and (not structure or d.structure == structure) else d
+        for d in ps.dampers))
+
+
 #: Optimal fibre length / (optimal fibre length + tendon slack length) per muscle of the OpenSim
 #: neck of Vasavada, Li & Delp 1998 as updated by Mortensen et al. (Mortensen2014_rigidTorso.osim,
 #: mjhmilla/kinematicPassengerModel: optimal_fiber_length, tendon_slack_length), by name prefix
@@ -197,7 +208,7 @@ def fibre(ps: ParameterSet, scale: float = 1.0) -> ParameterSet:
 
 
 VARIANTS = {f.__name__: f for f in (strut, facet_length, stop_modulus, muscle_damping, segment, hill, drives,
-                                      paom_myklebust, muscle_scale, fibre)}
+                                      paom_myklebust, muscle_scale, fibre, dashpots)}
 
 
 def _pairs(items) -> dict[str, float | str]:
