@@ -335,8 +335,8 @@ def test_a_muscles_fibre_fraction_puts_a_rigid_tendon_in_series(active):
     i = next(k for k, m in enumerate(ps.muscles) if m.law == "hill")
     mus = list(ps.muscles)
     mus[i] = dataclasses.replace(mus[i], fibre=dataclasses.replace(mus[i].area, value=0.4))
-    half = compile_model(dataclasses.replace(ps, muscles=tuple(mus)))
-    A, B = active.arrays, half.arrays
+    short = compile_model(dataclasses.replace(ps, muscles=tuple(mus)))
+    A, B = active.arrays, short.arrays
     e = next(k for k in range(len(A.el_law)) if A.el_drive[k] >= 0 and A.el_L0[k] == B.el_L0[k]
              and B.el_p[k, P_HILL_LOPT] != A.el_p[k, P_HILL_LOPT])
     L0, fmax = A.el_L0[e], A.el_p[e, 0]
@@ -350,6 +350,15 @@ def test_a_muscles_fibre_fraction_puts_a_rigid_tendon_in_series(active):
     assert T(B, L0 + dL, 0.0, 0.0) > 3 * T(A, L0 + dL, 0.0, 0.0) > 0.0
     for Ld in (-0.2, -0.05, 0.05, 0.2):          # m/s, shortening and lengthening
         assert T(B, L0, Ld, 1.0) == pytest.approx(T(A, L0, Ld / 0.4, 1.0), rel=1e-12)
+    # the damping the implicit step takes (tension_rate_slope) is ∂T/∂L̇ of the fibre's law,
+    # away from the rest length too (where f_L' ≠ 0 and the old L / L_opt would differ)
+    from headneck.mechanics.elements import tension_rate_slope
+    for x, Ld in ((0.03, 0.02), (-0.04, -0.05), (0.08, 0.1)):
+        L, dv = L0 * (1 + x), 1e-6
+        fd = (T(B, L, Ld + dv, 1.0) - T(B, L, Ld - dv, 1.0)) / (2 * dv)
+        slope = tension_rate_slope(B.el_law[e], L, Ld, L0, B.el_k[e], B.el_area[e], 0.0, B.consts,
+                                   B.el_p[e, 0], B.el_p[e, P_HILL_LOPT], 1.0)
+        assert slope == pytest.approx(fd, rel=1e-6) and slope > 0.0
     # its stored passive energy (energy.spring_parts) is the integral of that passive tension
     from headneck.mechanics.energy import spring_parts
     L = B.el_L0.copy()
@@ -357,5 +366,5 @@ def test_a_muscles_fibre_fraction_puts_a_rigid_tendon_in_series(active):
     for x in (0.02, 0.05, 0.1):
         Lp, Lm = L.copy(), L.copy()
         Lp[e], Lm[e] = L0 * (1 + x) + h, L0 * (1 + x) - h
-        dE = (spring_parts(half, Lp)[0][e] - spring_parts(half, Lm)[0][e]) / (2 * h)
+        dE = (spring_parts(short, Lp)[0][e] - spring_parts(short, Lm)[0][e]) / (2 * h)
         assert dE == pytest.approx(T(B, L0 * (1 + x), 0.0, 0.0), rel=1e-5)
