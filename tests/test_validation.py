@@ -124,3 +124,15 @@ def test_output_patterns_document_every_output(model):
     assert output_pattern("ligament.SSL.C6_C7.stress") == "ligament.<name>.stress"
     assert output_pattern("ligament.max_stress") == "ligament.max_stress"
     assert output_pattern("disk.C4_C5.axial") == "disk.<level>.axial"
+
+
+def test_calibration_chooses_by_targets_met_then_objective():
+    """headneck.validation.calibration.best: the most targets met on the fitted subjects wins,
+    the least mean objective breaks a tie; the subjects left out do not count."""
+    from headneck.validation.calibration import best
+    table = {"a": {"s1": (1.0, 5), "s2": (1.0, 5), "s3": (0.1, 8)},
+             "b": {"s1": (5.0, 6), "s2": (5.0, 6), "s3": (9.0, 0)},
+             "c": {"s1": (3.0, 6), "s2": (3.0, 6), "s3": (9.0, 0)}}
+    assert best(table, ["s1", "s2"]) == "c"          # 12 targets each for b and c: objective
+    assert best(table, ["s1", "s2", "s3"]) == "a"    # 18 against 12
+    assert best({"x": {"s1": (2.0, 3)}, "y": {"s1": (1.0, 3)}}, ["s1"]) == "y"

@@ -36,13 +36,22 @@ ASSUMED = "assumed (no public value; docs/model.md section 11)"
 #: Calibrated on the four NBDL subjects (one set for all), each inside its published range.
 CALIBRATED = {
     "delay": (0.025, "s", "reflex delay from the onset of the torso's motion", "25-100 ms: neck EMG onset 50-80 ms after T1 motion plus the electromechanical delay; Wittek 2001 (25-50 ms effective, >= 100 ms negligible); ~74 ms in de Jager 1996 / van der Horst 2002 [U]"),
-    "level.flexors": (1.0, "1", "flexor activation after the reflex", "0-1; Correia et al. 2020 (level rises with severity, optimised separately for flexors and extensors)"),
-    "level.extensors": (1.0, "1", "extensor activation after the reflex", "0-1; maximal activation in de Jager 1996, van der Horst 2002 [U]; Correia et al. 2020"),
+    "level.flexors": (0.8, "1", "flexor activation after the reflex", "0-1; Correia et al. 2020 (level rises with severity, optimised separately for flexors and extensors)"),
+    "level.extensors": (0.7, "1", "extensor activation after the reflex", "0-1; maximal activation in de Jager 1996, van der Horst 2002 [U]; Correia et al. 2020"),
     "contact.alpha": (0.3, "s/m", "Hunt-Crossley damping of every contact (facets, endplates, stops, chin-chest)", "0.1-1 s/m: alpha = 3(1 - e)/(2 v) (Hunt & Crossley 1975, J Appl Mech 42:440) for restitution e 0.3-0.9 at impact speeds v 1-3 m/s (the chin meets the chest at about 2 m/s here; e = 0.6 at 2 m/s is alpha 0.3)"),
     "base": (0.005, "1", "baseline tone of both drives before the reflex", "0-0.05: resting neck EMG a few % of maximal [U]"),
     "tau_act": (0.010, "s", "activation time constant", "10-20 ms (Thelen 2003, J Biomech Eng 125:70: 15 ms default; literature.md section 6)"),
-    "hill.v_max": (6.0, "1/s", "maximum shortening velocity of the Hill muscles, optimal lengths per s", "6-12: 6 for the slow soleus and 12 for the other muscles in Geyer & Herr 2010, IEEE Trans Neural Syst Rehabil Eng 18:263; 10 the usual default (OpenSim; van den Bogert et al. 2011, Procedia IUTAM 2:297), 8 for older adults (Thelen 2003); neck muscles are 48-72 % type I fibres (Cornwall & Kennedy 2015, Eur Spine J 24:1986: scalenus anterior 72 %, longus capitis 49 %; splenius capitis 51 %, Biomol Biomed 2025;25:1351), which puts them toward the slow end; no neck model found that uses less than 10 (docs/validation_notes.md)"),
+    "hill.v_max": (8.0, "1/s", "maximum shortening velocity of the Hill muscles, optimal lengths per s", "6-12: 6 for the slow soleus and 12 for the other muscles in Geyer & Herr 2010, IEEE Trans Neural Syst Rehabil Eng 18:263; 10 the usual default (OpenSim; van den Bogert et al. 2011, Procedia IUTAM 2:297), 8 for older adults (Thelen 2003); neck muscles are 48-72 % type I fibres (Cornwall & Kennedy 2015, Eur Spine J 24:1986: scalenus anterior 72 %, longus capitis 49 %; splenius capitis 51 %, Biomol Biomed 2025;25:1351), which puts them toward the slow end; no neck model found that uses less than 10 (docs/validation_notes.md)"),
 }
+#: Cervical segment masses (kg, the vertebra with the soft tissue of its level) of the OpenSim neck
+#: of Mortensen et al. instead of Reber & Goldsmith's Table 3 (0.772 kg for C3-C7 and 2.189 kg for
+#: C1 and C2: 8.2 kg of neck between T1 and the head against that model's 3.1 kg; the sagittal
+#: inertias stay the paper's). T1 (driven in the NBDL runs, thoracic) keeps the paper's.
+MORTENSEN_MASS = {"C7": 0.523, "C6": 0.454, "C5": 0.384, "C4": 0.379, "C3": 0.376, "C2": 0.526, "C1": 0.418}
+MASS_SRC = ("Mortensen, Vasavada & Merryweather 2018, PLOS ONE 13:e0199912 (OpenSim model "
+            "Mortensen2014_rigidTorso.osim, mjhmilla/kinematicPassengerModel: body mass; literature.md "
+            "section 1b) instead of Reber & Goldsmith 1979 Table 3 (0.772 kg C3-C7, 2.189 kg C1-C2: "
+            "8.2 kg of neck between T1 and the head against 3.1 kg; docs/validation_notes.md, session 13)")
 #: Per ligament group: (k N/mm, toe x0 mm, failure elongation mm, x2 for both sides, source).
 LIGAMENTS = {
     "ALL": (117.0, 0.75, 3.8, 1, MATT),
@@ -221,7 +230,7 @@ def build() -> dict:
         "frame": raw["meta"]["frame"],
         "differs_from_paper": ("Hill-type muscles (Thelen 2003) with reflex activation instead of the passive Kelvin-Voigt muscles; "
                                "toe-and-linear ligaments (Mattucci & Cronin 2015) instead of the rubber-replica law; "
-                               "endplate, chin-chest and thorax groups on; dashpots 2500 N s/m (Mortensen 2018); "
+                               "endplate, chin-chest and thorax groups on; dashpots 2500 N s/m and C1-C7 masses (Mortensen 2018); "
                                "calibrated on the four NBDL subjects of ../shared/data (docs/validation.md)"),
         "generated_by": "tools/make_active.py",
     }
@@ -256,6 +265,9 @@ def build() -> dict:
             "extensors": {"base": v(cal["base"], csrc["base"]), "level": v(cal["level.extensors"], csrc["level.extensors"])},
         },
     }
+    for seg in raw["segments"]:
+        if seg["name"] in MORTENSEN_MASS:
+            seg["mass"] = v(MORTENSEN_MASS[seg["name"]], MASS_SRC)
     order = [seg["name"] for seg in raw["segments"]]
     for lig in raw["ligaments"]:
         k, x0, xf, sides, src = LIGAMENTS[lig["group"]]

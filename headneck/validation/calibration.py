@@ -6,7 +6,10 @@ Objective per subject: the sum of squared normalised errors of the peak head rot
 T1 (/ 15 % of the subject's peak), its time (/ 15 ms), the peak head resultant acceleration
 (/ 25 %), the least rotation over 150-300 ms, the rebound (/ 15°), and for each ISO/TS 18571 target channel (rotation,
 z, resultant acceleration) its shortfall below the target rating 0.80 (/ 0.1; nothing above
-it); a set's objective is the mean over the subjects."""
+it); a set's objective is the mean over the subjects. A grid point is chosen by the issue's
+targets first (headneck.validation.volunteers.targets, all eight per subject, summed over the
+subjects it is fitted on) and by the objective among the points that meet as many: the objective
+is a smooth stand-in for the targets, and where the two disagree the targets decide."""
 from __future__ import annotations
 
 import dataclasses
@@ -69,7 +72,12 @@ def errors(model, sid: str, data_dir=None) -> dict[str, float]:
         r = run_scenario(model, sc, detail=False)
     except SimulationError:
         return {}
-    tr = nbdl_traces(r, sc.reference)
+    return numbers(r, sc.reference)
+
+
+def numbers(r, reference) -> dict[str, float]:
+    """:func:`errors`'s numbers of a finished run ``r`` against the subject ``reference``."""
+    tr = nbdl_traces(r, reference)
     out = {}
     for key, f in (("rot", DEG), ("ares", 1 / 9.80665)):
         tm, ym, ts, ys = tr[key]
@@ -94,29 +102,46 @@ def cost(m: dict[str, float]) -> float:
                        for k in ISO_CHANNELS if f"iso.{k}" in m))
 
 
-def grid(ps: ParameterSet, subjects, data_dir=None) -> dict[tuple, dict[str, float]]:
-    """{grid point: {subject: objective}} over GRID."""
-    out = {}
-    for point in itertools.product(*GRID.values()):
-        model = compile_model(variant(ps, *point))
-        out[point] = {sid: cost(errors(model, sid, data_dir)) for sid in subjects}
-    return out
+def scores(model, subjects, data_dir=None) -> dict[str, tuple[float, int]]:
+    """{subject: (objective, targets met of volunteers.targets' eight)}: one run per subject; a
+    run that ends early scores the objective 1e6 and no target."""
+    from .volunteers import lowest_extension, run_subjects, targets
+    runs = run_subjects(model, subjects, data_dir)
+    low = lowest_extension(runs)            # the subjects' own data: the same for every model
+    return {r.subject: ((1e6, 0) if r.error else
+                        (cost(numbers(r.result, r.comparison_subject)),
+                         sum(bool(ok) for _, ok, _ in targets(r, low)))) for r in runs}
+
+
+def grid(ps: ParameterSet, subjects, data_dir=None) -> dict[tuple, dict[str, tuple[float, int]]]:
+    """{grid point: {subject: (objective, targets met)}} over GRID."""
+    return {point: scores(compile_model(variant(ps, *point)), subjects, data_dir)
+            for point in itertools.product(*GRID.values())}
+
+
+def best(table: dict[tuple, dict[str, tuple[float, int]]], fit) -> tuple:
+    """The grid point that meets the most targets on the subjects ``fit``, and among those the
+    one of the least mean objective."""
+    return min(table, key=lambda k: (-sum(table[k][s][1] for s in fit),
+                                     float(np.mean([table[k][s][0] for s in fit]))))
 
 
 def study(ps: ParameterSet, subjects, data_dir=None) -> list[list[str]]:
-    """Rows: the all-subject fit, then each leave-one-subject-out fit and its prediction."""
+    """Rows: the all-subject fit, then each leave-one-subject-out fit and its prediction (the
+    predicted subject's targets met of 8 and objective)."""
     table = grid(ps, subjects, data_dir)
-
-    def best(fit):
-        return min(table, key=lambda k: np.mean([table[k][s] for s in fit]))
 
     def name(k):
         return ", ".join(f"{n} {v:g}" for n, v in zip(GRID, k))
 
-    b = best(subjects)
-    rows = [["all", name(b), "—", f"{np.mean([table[b][s] for s in subjects]):.1f} (mean)", "—"]]
+    def score(k, sids):
+        return (f"{sum(table[k][s][1] for s in sids)} of {8 * len(sids)}, "
+                f"{np.mean([table[k][s][0] for s in sids]):.1f}")
+
+    b = best(table, subjects)
+    rows = [["all", name(b), "—", score(b, subjects) + " (mean)", "—"]]
     for out in subjects:
         fit = [s for s in subjects if s != out]
-        k = best(fit)
-        rows.append([", ".join(fit), name(k), out, f"{table[k][out]:.1f}", f"{table[b][out]:.1f}"])
+        k = best(table, fit)
+        rows.append([", ".join(fit), name(k), out, score(k, [out]), score(b, [out])])
     return rows

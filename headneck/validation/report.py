@@ -194,10 +194,11 @@ def _nbdl_calibration(R: _Report, subjects, data_dir, log) -> None:
         f"({cal.describe_grid()}); the objective per subject is the sum of squared normalised "
         "errors of the rotation peak (/15 %), its time (/15 ms), the acceleration peak (/25 %), "
         "the least rotation over 150-300 ms (/15°) and, per ISO/TS 18571 target channel "
-        "(rotation, z, resultant acceleration), its shortfall below 0.80 (/0.1). One set for all "
-        "subjects; then fitted on three and "
-        "predicting the fourth:", "")
-    R.table(["fitted on", "best grid point", "predicted subject", "its objective",
+        "(rotation, z, resultant acceleration), its shortfall below 0.80 (/0.1). A point is "
+        "chosen by the targets it meets (all eight per subject, summed over the subjects it is "
+        "fitted on), then by the objective among the points that meet as many. One set for all "
+        "subjects; then fitted on three and predicting the fourth:", "")
+    R.table(["fitted on", "best grid point", "predicted subject", "its targets met, objective",
              "with the all-subject set"], study)
 
 
