@@ -21,16 +21,14 @@ import variants as V  # noqa: E402  (tools/ is not a package)
 
 from headneck import compile_model  # noqa: E402
 from headneck.nbdl import list_subjects  # noqa: E402
-from headneck.validation import calibration as C, volunteers as vol  # noqa: E402
+from headneck.validation import calibration as C  # noqa: E402
 
 
 def count(job) -> tuple[tuple, list[int]]:
     """(grid point, targets met per subject) of one grid point on top of the specs."""
     point, specs = job
     model = compile_model(C.variant(V.apply("active", specs), *point))
-    runs = vol.run_subjects(model, list_subjects())
-    low = vol.lowest_extension(runs)
-    return point, [sum(bool(ok) for _, ok, _ in vol.targets(r, low)) for r in runs]
+    return point, [met for _, met in C.scores(model, list_subjects()).values()]
 
 
 def main(argv: list[str]) -> int:
