@@ -12,7 +12,7 @@ from headneck.mechanics.elements import (element_forces, element_tension, hill_f
                                          toe_linear_force, toe_rate_factor)
 from headneck.mechanics.kinematics import segment_trig
 from headneck.mechanics.laws import (C_HILL_AF, C_HILL_FLEN, C_TAU_ACT, C_TAU_DEACT, C_DELAY, C_ONSET_FILTER, C_ONSET_ACCEL,
-                                     C_TOE_GAIN, C_TOE_REF, LAW_TOE)
+                                     C_FEEDBACK_RATE, C_TOE_GAIN, C_TOE_REF, LAW_TOE)
 
 G = 9.80665
 
@@ -166,7 +166,15 @@ def test_activation_reaches_63_percent_of_a_step_in_tau_act(active):
     assert a == pytest.approx(1 - (1 - a0) * math.exp(-1), abs=1e-6)
 
 
+def _without_hold(model):
+    """The model with its postural-hold gains 0: the drives at their base tone before the
+    reflex whatever the head does (the reflex's own timing, exactly)."""
+    A = model.arrays
+    return dataclasses.replace(model, arrays=A._replace(act_hold=np.zeros_like(A.act_hold)))
+
+
 def test_reflex_fires_after_the_delay_from_a_synthetic_onset(active):
+    active = _without_hold(active)
     c = active.arrays.consts
     t0, g = 0.020, 5.0 * G
     onset = t0 + c[C_ONSET_FILTER] * math.log(g / (g - c[C_ONSET_ACCEL]))   # filtered |a| = 1 g
@@ -194,6 +202,7 @@ def test_onset_and_reflex_are_located_inside_a_step(active, dt, delay_steps):
     0.61 of a step."""
     from scipy.optimize import brentq
     dt = active.dt if dt is None else dt
+    active = _without_hold(active)
     model = active if delay_steps is None else _with_delay(active, delay_steps * dt)
     c = model.arrays.consts
     J, tau = 5000.0, c[C_ONSET_FILTER]                          # a torso ramp, 5000 m/s³
@@ -230,10 +239,71 @@ def test_onset_that_peaks_inside_a_step_still_fires(active, above):
 
 
 def test_reflex_never_fires_on_a_quiet_input(active):
+    """±0.5 g of noise: the onset latch stays 0, and the drives stay at the base tone (without
+    the hold exactly; with it, at the hold's target of the head's small angle, far below the
+    reflex levels)."""
     rng = np.random.default_rng(7)
     noise = rng.uniform(-0.5 * G, 0.5 * G, 4001)
-    r = _run(active, lambda t: [noise[int(t * 2e4) % 4001], noise[int(t * 3e4) % 4001], 0, 0, 0], T=0.2)
+    quiet = lambda t: [noise[int(t * 2e4) % 4001], noise[int(t * 3e4) % 4001], 0, 0, 0]
+    r = _run(_without_hold(active), quiet, T=0.2)
     assert np.all(np.abs(r["activation.flexors"] - active.arrays.act_base[0]) < 1e-12)
+    r = _run(active, quiet, T=0.2)
+    assert np.all(r.states[:, -1] == 0.0)
+    n, A = active.n_segments, active.arrays
+    assert A.consts[C_FEEDBACK_RATE] == 0.0
+    err = np.max(np.abs(r.states[:, 3 * (n - 1) + 2] - r.states[:, 2]))   # rad, head - torso
+    for j, d in enumerate(active.drive_names):       # a first-order lag of u within its range
+        assert np.all(np.abs(r[f"activation.{d}"] - A.act_base[j]) <= abs(A.act_hold[j]) * err + 1e-9)
+        assert np.all(r[f"activation.{d}"] < 0.5 * A.act_level[j])
+
+
+def test_postural_hold_sets_the_tone_before_the_reflex(active):
+    """Before the reflex u_j = clip(base_j + k_j (θ + T θ̇), 0, 1) (the extensors' k > 0: a
+    flexed head raises their tone, the flexors' lowers): a step of the head's angle relative to
+    the torso, held, drives each activation to that target with a' = (u − a) r(u)."""
+    A = active.arrays
+    assert A.act_hold[1] > 0.0 > A.act_hold[0]
+    sim = Simulator(active)
+    n = active.n_segments
+    y = sim.y.copy()
+    theta = math.radians(2.0)                        # the head flexed 2°, at rest
+    y[3 * (n - 1) + 2] += theta
+    for j in range(len(active.drive_names)):
+        u = min(1.0, max(0.0, A.act_base[j] + A.act_hold[j] * theta))
+        ydot = np.zeros(active.n_state)
+        from headneck.mechanics.dynamics import activation_rates
+        activation_rates(y, np.zeros(7), n, sim.options, A, ydot)
+        a = y[6 * n + j]
+        c = A.consts
+        assert ydot[6 * n + j] == pytest.approx((u - a) * (u / c[C_TAU_ACT] + (1 - u) / c[C_TAU_DEACT]),
+                                                rel=1e-12)
+        assert (u > a) == (j == 1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("base", [0.0, 0.05])
+def test_postural_hold_settles_the_head_near_the_posture_at_any_resting_tone(base):
+    """The extensors' base tone at either end of the resting 0-0.05: with the hold the head
+    settles under gravity within 2° of the file's posture, without it more than 10° away (the
+    soft neutral zone's knife edge); the settled activations are the hold's targets there."""
+    from headneck.mechanics.params import Value
+    ps = load_parameters("active")
+    act = dict(ps.activation)
+    act["drives"] = {**act["drives"], "extensors": {**act["drives"]["extensors"], "base": Value(base, "test")}}
+    m = compile_model(dataclasses.replace(ps, activation=act))
+    n = m.n_segments
+    held = Simulator(m, gravity=True, rigid_base="T1")
+    free = Simulator(_without_hold(m), gravity=True, rigid_base="T1")
+    rel = lambda y: math.degrees(y[3 * (n - 1) + 2] - y[3 * 2 + 2])       # head - T1
+    assert abs(rel(held.y)) < 2.0
+    assert abs(rel(free.y)) > 10.0
+    A = m.arrays
+    err = held.y[3 * (n - 1) + 2] - held.y[2]
+    for j in range(len(m.drive_names)):
+        assert held.y[6 * n + j] == pytest.approx(min(1.0, max(0.0, A.act_base[j] + A.act_hold[j] * err)), abs=1e-12)
+    y0 = held.y.copy()
+    held.step(0.05, np.zeros(7))
+    assert np.max(np.abs(held.y[:3 * n] - y0[:3 * n])) < 1e-5        # no motion before a pulse
 
 
 @pytest.mark.slow
@@ -245,21 +315,22 @@ def test_gravity_start_is_in_equilibrium(active):
     n = active.n_segments
     assert np.max(np.abs(sim.y[:3 * n] - y0[:3 * n])) < 1e-5      # m, rad over 50 ms
     head = 3 * (n - 1) + 2
-    assert abs(y0[head]) < math.radians(15)   # settled near the posture (11.5° of flexion sag at base tone 0.005)
+    assert abs(y0[head]) < math.radians(2)    # settled at the posture (the postural hold)
 
 
 @pytest.mark.slow
 def test_gravity_start_with_external_activation_holds_the_base_tone(active):
-    """activation="external" with gravity: the start is the equilibrium with the excitations at
-    the base tone (the settling used to drop the tone and found no equilibrium); held at that
-    tone, nothing moves."""
+    """activation="external" with gravity: the start is the reflex mode's rest, the activations
+    at the postural hold's targets (the settling used to drop the tone and found no
+    equilibrium); with the excitations held at those activations, nothing moves."""
     sim = Simulator(active, gravity=True, rigid_base="T1", activation="external")
     ref = Simulator(active, gravity=True, rigid_base="T1")
     n = active.n_segments
     assert np.allclose(sim.y[:6 * n], ref.y[:6 * n], atol=1e-9)
     y0 = sim.y.copy()
     u = np.zeros(7)
-    u[5:7] = active.arrays.act_base[:2]
+    u[5:7] = sim.y[6 * n:6 * n + 2]
+    assert np.allclose(u[5:7], active.arrays.act_base[:2], atol=2e-3)
     sim.step(0.05, u)
     assert np.max(np.abs(sim.y[:3 * n] - y0[:3 * n])) < 1e-5
 
@@ -272,7 +343,8 @@ def test_gravity_start_where_the_relaxation_does_not_converge_is_a_static_solve(
     from headneck.mechanics.params import Value
     ps = load_parameters("active")
     act = dict(ps.activation)
-    act["drives"] = {k: {**v, "base": Value(0.02, "test")} for k, v in act["drives"].items()}
+    act["drives"] = {k: {**v, "base": Value(0.02, "test"), "hold": Value(0.0, "test")}
+                     for k, v in act["drives"].items()}
     m = compile_model(dataclasses.replace(ps, activation=act))
     sim = Simulator(m, gravity=True, rigid_base="T1")
     n = m.n_segments

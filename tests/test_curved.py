@@ -206,7 +206,7 @@ def _rates(model, y, u, O):
 
 def test_head_angle_feedback_sets_the_drive_target(active):
     """After the reflex, u_j = clip(level_j + g_j (θ + T θ̇), 0, 1) with θ the head's flexion
-    relative to segment 0; before it, the base. Checked through the activation rate at a = 0:
+    relative to segment 0; before it, the postural hold clip(base_j + k_j (θ + T θ̇), 0, 1). Checked through the activation rate at a = 0:
     a' = u (u/τ_act + (1 − u)/τ_deact)."""
     A, n = active.arrays, active.n_segments
     nd = len(active.drive_names)
@@ -224,10 +224,10 @@ def test_head_angle_feedback_sets_the_drive_target(active):
     for j in range(nd):
         u = min(1.0, max(0.0, A.act_level[j] + gains[j] * err))
         assert rd[6 * n + j] == pytest.approx(u * (u / c[C_TAU_ACT] + (1 - u) / c[C_TAU_DEACT]), rel=1e-12)
-    y[6 * n + nd + 1] = 0.5 * c[C_DELAY]               # before the reflex: the base, no feedback
+    y[6 * n + nd + 1] = 0.5 * c[C_DELAY]               # before the reflex: the base and the hold
     rd = _rates(m2, y, np.zeros(7), O)
     for j in range(nd):
-        u = A.act_base[j]
+        u = min(1.0, max(0.0, A.act_base[j] + A.act_hold[j] * err))
         assert rd[6 * n + j] == pytest.approx(u * (u / c[C_TAU_ACT] + (1 - u) / c[C_TAU_DEACT]), rel=1e-12)
 
 

@@ -52,6 +52,21 @@ EXTENSOR_BASE = (0.02, "derived: the extensors' tone before the reflex at which 
                  "under gravity at the file's posture (head-T1 rotation -0.6 deg after the settle, "
                  "+12.8 deg of sag at 0.005; docs/validation_notes.md, session 14); range 0-0.05: "
                  "resting neck EMG a few % of maximal [U]")
+#: The postural hold before the reflex (1/rad of head flexion relative to T1; docs/model.md
+#: section 11): the drives' tone follows the head's angle, extensors up and flexors down as the
+#: head flexes, as the head-stabilizing neck reflexes do at rest (vestibulocollic and
+#: cervicocollic, Happee et al. 2017; a head-angle controller as in Olafsdottir et al. 2015 and
+#: Correia et al. 2021, Ann Biomed Eng 49:1645). The gain is derived, not fitted to the responses:
+#: the least of 0.25 / 0.5 / 1 / 2 / 4 at which the settled posture stays within 2 deg of the
+#: file's over the whole resting tone 0-0.05 of the extensors (+1.0 ... -1.2 deg at 1, against
+#: +13.9 ... -25.9 deg without; docs/validation_notes.md, session 15).
+HOLD_SRC = ("derived: the least postural-hold gain (0.25 / 0.5 / 1 / 2 / 4 tried) at which the head "
+            "settles within 2 deg of the file's posture over the whole resting extensor tone 0-0.05 "
+            "(+1.0 ... -1.2 deg, against +13.9 ... -25.9 deg without; docs/validation_notes.md, "
+            "session 15), reciprocal for the two drives; a head-angle feedback at rest as in the "
+            "vestibulocollic and cervicocollic reflexes (Happee et al. 2017 [U]; Correia et al. 2021, "
+            "Ann Biomed Eng 49:1645 [V abstract]); no published gain of this form found")
+HOLD = {"flexors": -1.0, "extensors": 1.0}
 #: Cervical segment masses (kg, the vertebra with the soft tissue of its level) of the OpenSim neck
 #: of Mortensen et al. instead of Reber & Goldsmith's Table 3 (0.772 kg for C3-C7 and 2.189 kg for
 #: C1 and C2: 8.2 kg of neck between T1 and the head against that model's 3.1 kg; the sagittal
@@ -270,8 +285,10 @@ def build() -> dict:
         "onset_filter": v(0.005, "5 ms first-order filter of the torso acceleration against single-sample noise; assumed"),
         "delay": v(cal["delay"], csrc["delay"]),
         "drives": {
-            "flexors": {"base": v(cal["base"], csrc["base"]), "level": v(cal["level.flexors"], csrc["level.flexors"])},
-            "extensors": {"base": v(*EXTENSOR_BASE), "level": v(cal["level.extensors"], csrc["level.extensors"])},
+            "flexors": {"base": v(cal["base"], csrc["base"]), "level": v(cal["level.flexors"], csrc["level.flexors"]),
+                        "hold": v(HOLD["flexors"], HOLD_SRC)},
+            "extensors": {"base": v(*EXTENSOR_BASE), "level": v(cal["level.extensors"], csrc["level.extensors"]),
+                          "hold": v(HOLD["extensors"], HOLD_SRC)},
         },
     }
     for seg in raw["segments"]:

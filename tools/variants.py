@@ -155,14 +155,24 @@ def disc_tension(ps: ParameterSet, factor: float = 0.25, levels: str = "") -> Pa
         and (want is None or sp.level in want) else sp for sp in ps.springs))
 
 
-def drive_base(ps: ParameterSet, **bases: float) -> ParameterSet:
-    """The base tone (before the reflex) of the named drives (flexors=, extensors=)."""
+def _drive_values(ps: ParameterSet, key: str, values: dict[str, float]) -> ParameterSet:
+    """The drives' ``key`` (base, level, feedback, hold) set per drive name."""
     act = dict(ps.activation)
     dr = {k: dict(v) for k, v in act["drives"].items()}
-    for name, value in bases.items():
-        dr[name]["base"] = Value(value, PROBE)
+    for name, value in values.items():
+        dr[name][key] = Value(value, PROBE)
     act["drives"] = dr
     return dc.replace(ps, activation=act)
+
+
+def drive_base(ps: ParameterSet, **bases: float) -> ParameterSet:
+    """The base tone (before the reflex) of the named drives (flexors=, extensors=)."""
+    return _drive_values(ps, "base", bases)
+
+
+def drive_hold(ps: ParameterSet, **gains: float) -> ParameterSet:
+    """The postural-hold gain (1/rad, before the reflex) of the named drives."""
+    return _drive_values(ps, "hold", gains)
 
 
 def ligament_length(ps: ParameterSet, factor: float = 1.0,
@@ -239,7 +249,7 @@ def fibre(ps: ParameterSet, scale: float = 1.0) -> ParameterSet:
     return dc.replace(ps, muscles=tuple(out))
 
 
-VARIANTS = {f.__name__: f for f in (strut, ligament_length, disc_tension, drive_base, facet_length, stop_modulus, muscle_damping, segment, hill, drives,
+VARIANTS = {f.__name__: f for f in (strut, ligament_length, disc_tension, drive_base, drive_hold, facet_length, stop_modulus, muscle_damping, segment, hill, drives,
                                       paom_myklebust, muscle_scale, fibre, dashpots)}
 
 

@@ -85,6 +85,22 @@ def reflex_target(A, j: int, err: float) -> float:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def hold_target(A, j: int, err: float) -> float:
+    """Drive j's excitation before the reflex (the postural hold): base_j + k_j err, clipped
+    to 0-1 (k_j = 0: the plain base tone)."""
+    return min(1.0, max(0.0, A.act_base[j] + A.act_hold[j] * err))
+
+
+@njit(cache=True, error_model="numpy")
+def resting_activations(y, n: int, A) -> None:
+    """Each drive's activation at rest in place in y: its steady state a_j = u_j under the
+    postural hold at the posture of y (the settle's activations; the base tone when k_j = 0)."""
+    err = feedback_error(y, n, A.consts)
+    for j in range(A.act_base.shape[0]):
+        y[6 * n + j] = hold_target(A, j, err)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def activation_rate(u: float, c) -> float:
     """r(u) = u/τ_act + (1 − u)/τ_deact (1/s): a' = (u − a) r(u) (Winters & Stark 1985)."""
     return u / c[C_TAU_ACT] + (1.0 - u) / c[C_TAU_DEACT]
@@ -96,11 +112,12 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
 
     Onset: m' = (|a_torso| − m)/τ_f (a first-order filter of the torso's linear acceleration);
     s' = 1 once s > 0 or m > onset_accel, else 0 (a latch: s is the time since the onset).
-    Drive j: u_j = level_j + g_j (θ + T θ̇), clipped to 0-1, once s > delay, else base_j (or the
-    input excitation.<j>, clipped to 0-1, when O.external_activation); θ is the head's flexion
-    relative to the torso (segment 0), g_j the drive's feedback gain (1/rad; > 0 for extensors,
-    which flexion stretches) and T the rate time (a PD head-angle controller, Nemirovsky & van
-    Rooij 2010, Meijer et al. 2013; 0 gains give the plain step); a_j' = (u_j − a_j)(u_j/τ_act +
+    Drive j: u_j = level_j + g_j (θ + T θ̇), clipped to 0-1, once s > delay, else the postural
+    hold base_j + k_j (θ + T θ̇), clipped to 0-1 (or the input excitation.<j>, clipped to 0-1,
+    when O.external_activation); θ is the head's flexion relative to the torso (segment 0),
+    g_j and k_j the drive's feedback and hold gains (1/rad; > 0 for extensors, which flexion
+    stretches) and T the rate time (a PD head-angle controller, Nemirovsky & van Rooij 2010,
+    Meijer et al. 2013; 0 gains give the plain base tone and step); a_j' = (u_j − a_j)(u_j/τ_act +
     (1 − u_j)/τ_deact) (first-order activation dynamics, Winters & Stark 1985; He et al. 1991)."""
     nd = A.act_base.shape[0]
     if nd == 0:
@@ -117,8 +134,8 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
             uj = min(1.0, max(0.0, u[5 + j])) if j < N_EXTERNAL_ACTIVATIONS else A.act_base[j]
         elif s > c[C_DELAY]:    # after the reflex: the level plus the head-angle feedback
             uj = reflex_target(A, j, err)
-        else:
-            uj = A.act_base[j]
+        else:                   # before it: the base tone plus the postural hold
+            uj = hold_target(A, j, err)
         ydot[k + j] = (uj - y[k + j]) * activation_rate(uj, c)
 
 
@@ -136,8 +153,8 @@ def switch_correction(y0, y, h: float, n: int, O, A) -> bool:
       step (second order in h). A latch that a stage fired while m ends the step below the
       threshold is kept: m may have peaked above it inside the step;
     - the reflex: if s passed the delay during the step, each drive's activation is the exact
-      solution of a' = (u − a)(u/τ_act + (1 − u)/τ_deact) with u the base up to the delay and
-      the drive's target from then on (its head-angle feedback taken at the step's end); if the
+      solution of a' = (u − a)(u/τ_act + (1 − u)/τ_deact) with u the hold's target up to the
+      delay and the reflex's from then on (both head-angle terms taken at the step's end); if the
       onset was moved and the step ends before the delay, the base phase's exact solution (a
       stage after the moved onset may have seen s past a delay shorter than the step).
 
@@ -161,7 +178,7 @@ def switch_correction(y0, y, h: float, n: int, O, A) -> bool:
     err = feedback_error(y, n, c)
     t_sw = h if before else h - (s1 - delay)               # from the step's start to the switch
     for j in range(nd):
-        ub = A.act_base[j]
+        ub = hold_target(A, j, err)
         a = ub + (y0[k + j] - ub) * math.exp(-activation_rate(ub, c) * t_sw)
         if not before:
             ut = reflex_target(A, j, err)

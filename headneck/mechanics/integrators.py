@@ -16,7 +16,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .dynamics import N_INPUTS, Options, Scratch, make_scratch, rhs, switch_correction  # noqa: F401  (Scratch re-exported)
+from .dynamics import (N_INPUTS, Options, Scratch, make_scratch, resting_activations, rhs,  # noqa: F401  (Scratch re-exported)
+                       switch_correction)
 
 
 class Tableau(NamedTuple):
@@ -187,8 +188,10 @@ def rk_steps(y, h: float, nsteps: int, U, O, A, tA, tb, S, rec_every: int, Y):
 @njit(cache=True, error_model="numpy")
 def relax_steps(y, h: float, nsteps: int, U, zeta: float, O, A, tA, tb, S) -> int:
     """Dynamic relaxation: nsteps explicit-RK steps with the stage inputs U (s, N_INPUTS) held
-    and a fraction zeta of every segment velocity removed after each step (the activation
-    states are held). Returns the bad segment (>= 0) if the state left the bounds, else -1."""
+    and a fraction zeta of every segment velocity removed after each step (the onset states
+    held, the activations at their resting values: the postural hold's targets at the step's
+    posture, in either activation mode). Returns the bad segment (>= 0) if the state
+    left the bounds, else -1."""
     n = A.mass.shape[0]
     hold = y[6 * n:].copy()
     for _ in range(nsteps):
@@ -196,6 +199,7 @@ def relax_steps(y, h: float, nsteps: int, U, zeta: float, O, A, tA, tb, S) -> in
         for j in range(3 * n, 6 * n):
             y[j] *= 1.0 - zeta
         y[6 * n:] = hold
+        resting_activations(y, n, A)
         bad = check_state(y, n)
         if bad >= 0:
             return bad

@@ -51,6 +51,7 @@ class Arrays(NamedTuple):
     via_r: np.ndarray       # (nv, 2) via points in their segments' moving frames, m
     act_gain: np.ndarray    # (nd,) head-angle feedback gain of each drive after the reflex, 1/rad
     el_area: np.ndarray     # (ne,) m^2: cross-section of a ligament or muscle (PCSA), else 0
+    act_hold: np.ndarray    # (nd,) postural-hold gain of each drive before the reflex, 1/rad
 
 
 @dataclass(frozen=True)
@@ -204,8 +205,8 @@ def compile_model(ps: ParameterSet) -> Model:
     act = ps.activation.get("drives", {})
     act_base = np.array([act[d]["base"].value for d in drives], dtype=float)
     act_level = np.array([act[d]["level"].value for d in drives], dtype=float)
-    act_gain = np.array([act[d]["feedback"].value if "feedback" in act[d] else 0.0 for d in drives],
-                        dtype=float)
+    act_gain, act_hold = (np.array([act[d][g].value if g in act[d] else 0.0 for d in drives],
+                                   dtype=float) for g in ("feedback", "hold"))
 
     nf = len(ps.facets)
     fc_seg = np.zeros((nf, 2), dtype=np.int64)
@@ -233,7 +234,7 @@ def compile_model(ps: ParameterSet) -> Model:
                     consts, fc_seg, fc_up, fc_lo, fc_k, fc_side, act_base, act_level, el_via,
                     np.array([idx[p.segment] for p in via], dtype=np.int64),
                     np.array([(p.x, p.z) for p in via], dtype=float).reshape(len(via), 2),
-                    act_gain, el_area)
+                    act_gain, el_area, act_hold)
     landmarks = {lm.name: (idx[lm.point.segment], (lm.point.x, lm.point.z)) for lm in ps.landmarks}
     model = Model(ps, arrays, names, tuple(r[0] for r in rows), tuple(r[1] for r in rows),
                   tuple(r[2] for r in rows), tuple(r[3] for r in rows),

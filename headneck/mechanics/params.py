@@ -328,7 +328,8 @@ FILE_SCHEMA = S.Table(
                        section=True),
      "activation": _constants("activation", _ACTIVATION, {
          "drives": S.Map(S.Table({"base": _value("fraction"), "level": _value("fraction")},
-                                 {"feedback": _value("gain")}, section=True),   # 1/rad
+                                 {"feedback": _value("gain"), "hold": _value("gain")},   # 1/rad
+                                 section=True),
                          min_items=1, what="NAME = {base, level}")})},
     section=True)
 

@@ -13,7 +13,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..errors import SimulationError
-from .dynamics import N_EXTERNAL_ACTIVATIONS, N_INPUTS, Options
+from .dynamics import N_INPUTS, Options
 from .integrators import (DEFAULT_ATOL, DEFAULT_RTOL, METHODS, imex_steps, make_imex_scratch,
                           make_scratch, rk_adaptive, rk_steps)
 from ..limits import check_run
@@ -54,14 +54,17 @@ def initial_state(model: Model, options: Options | None = None) -> np.ndarray:
 
 def settle(model: Model, y0: np.ndarray, options: Options, tol: float = 1e-4,
            duration: float = 5.0, zeta: float = 1e-3) -> np.ndarray:
-    """Static equilibrium of the segments above the rigid base under gravity (and the base
-    muscle tone), by dynamic relaxation: RK4 steps of the model's own equations without their
-    velocity-dependent forces (the same statics; :func:`_without_damping`), the base held and a
+    """Static equilibrium of the segments above the rigid base under gravity (and the muscle
+    tone: the base with the postural hold), by dynamic relaxation: RK4 steps of the model's own
+    equations without their velocity-dependent forces (the same statics; :func:`_without_damping`), the base held and a
     fraction ``zeta`` of every velocity removed after each step (about critical damping of the
     slowest, 1-3 rad/s, mode), until the largest generalised force on a free segment is below
     ``tol`` (N, N m), at most ``duration`` s; if it does not settle, the static equilibrium is
-    solved for (:func:`_static_solve`). The result has zero velocities. Cached on the model per options.
-    Raises SimulationError if it fails."""
+    solved for (:func:`_static_solve`). The result has zero velocities. Both activation modes
+    share one rest: it is settled in the reflex mode (no onset, the activations at the postural
+    hold's targets), so with activation="external" the start is the same state. Cached on the
+    model per options. Raises SimulationError if it fails."""
+    options = options._replace(external_activation=False)     # one rest for both modes
     cache = model.__dict__.setdefault("_settled", {})
     key = (options, y0.tobytes())
     if key in cache:
@@ -71,9 +74,6 @@ def settle(model: Model, y0: np.ndarray, options: Options, tol: float = 1e-4,
     n, A = model.n_segments, model.arrays
     S = make_scratch(A, len(RK4.b))
     u = np.zeros(N_INPUTS)
-    if options.external_activation:     # held at the base tone, as the reflex mode settles
-        k = min(len(A.act_base), N_EXTERNAL_ACTIVATIONS)
-        u[5:5 + k] = A.act_base[:k]
     U = np.repeat(u[None, :], len(RK4.b), axis=0)
     free = np.arange(3 * options.rigid_base, 3 * n)
     # the statics do not depend on the velocity-dependent forces; without them the relaxation
@@ -123,26 +123,28 @@ def _static_solve(model: Model, y: np.ndarray, options: Options, u: np.ndarray,
     hybrid Powell method from y), when the dynamic relaxation does not get there (``why``).
     Raises SimulationError if no root within ``tol`` (N, N m) is found."""
     from scipy.optimize import root
-    from .dynamics import make_scratch, rhs
+    from .dynamics import make_scratch, resting_activations, rhs
     n, A = model.n_segments, model.arrays
     S = make_scratch(A, 1)
     ydot = np.zeros(model.n_state)
     base = y.copy()
     base[3 * n:6 * n] = 0.0
 
-    def residual(x):
+    def at(x):
         yy = base.copy()
         yy[free] = x
-        rhs(yy, u, options, A, S, ydot)
+        resting_activations(yy, n, A)          # the postural hold's activations at x
+        return yy
+
+    def residual(x):
+        rhs(at(x), u, options, A, S, ydot)
         return S.Q[free].copy()
     sol = root(residual, base[free], method="hybr", options={"xtol": 1e-12})
     r = np.max(np.abs(residual(sol.x))) if np.all(np.isfinite(sol.x)) else math.inf
     if not r < tol:
         raise SimulationError(f"no static equilibrium under gravity: {why}, and the static "
                               f"solve left a residual force of {r:.3g}")
-    out = base.copy()
-    out[free] = sol.x
-    return out
+    return at(sol.x)
 
 
 def pad_inputs(u: np.ndarray) -> np.ndarray:
