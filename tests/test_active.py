@@ -252,9 +252,16 @@ def test_reflex_never_fires_on_a_quiet_input(active):
     n, A = active.n_segments, active.arrays
     assert A.consts[C_FEEDBACK_RATE] == 0.0
     err = np.max(np.abs(r.states[:, 3 * (n - 1) + 2] - r.states[:, 2]))   # rad, head - torso
+    th = r.states[:, 3 * (n - 1) + 2] - r.states[:, 2]
     for j, d in enumerate(active.drive_names):       # a first-order lag of u within its range
-        assert np.all(np.abs(r[f"activation.{d}"] - A.act_base[j]) <= abs(A.act_hold[j]) * err + 1e-9)
-        assert np.all(r[f"activation.{d}"] < 0.5 * A.act_level[j])
+        a = r[f"activation.{d}"]
+        assert np.all(np.abs(a - A.act_base[j]) <= abs(A.act_hold[j]) * err + 1e-9)
+        assert np.all(a < 0.5 * A.act_level[j])
+    # the hold acts: without gravity the extensors' larger tone extends the head, so the
+    # extensors relax below their base and the flexors tense above theirs
+    assert th[-1] < -math.radians(0.5)
+    assert r["activation.extensors"][-1] < A.act_base[1] - 0.5 * abs(A.act_hold[1] * th[-1])
+    assert r["activation.flexors"][-1] > A.act_base[0] + 0.5 * abs(A.act_hold[0] * th[-1])
 
 
 def test_postural_hold_sets_the_tone_before_the_reflex(active):
@@ -278,6 +285,47 @@ def test_postural_hold_sets_the_tone_before_the_reflex(active):
         assert ydot[6 * n + j] == pytest.approx((u - a) * (u / c[C_TAU_ACT] + (1 - u) / c[C_TAU_DEACT]),
                                                 rel=1e-12)
         assert (u > a) == (j == 1)
+
+
+def test_resting_activations_are_the_hold_targets(active):
+    """dynamics.resting_activations (the settle's activations): a_j = clip(base_j + k_j θ, 0, 1)
+    at the posture of y, θ the head's flexion relative to segment 0, for either sign of θ."""
+    from headneck.mechanics.dynamics import resting_activations
+    A, n = active.arrays, active.n_segments
+    for theta in (math.radians(3.0), -math.radians(3.0), 0.5):
+        y = np.zeros(active.n_state)
+        y[2], y[3 * (n - 1) + 2] = 0.1, 0.1 + theta
+        resting_activations(y, n, A)
+        want = np.clip(A.act_base + A.act_hold * theta, 0.0, 1.0)
+        assert np.allclose(y[6 * n:6 * n + len(A.act_base)], want, rtol=0, atol=1e-15)
+        assert np.all(y[6 * n + len(A.act_base):] == 0.0)          # the onset states untouched
+
+
+def test_reflex_switch_inside_a_step_takes_the_hold_target_before_it(active):
+    """switch_correction with the head flexed: the activation across a reflex inside the step
+    is the exact solution of a' = (u − a) r(u) with u the hold's target up to the delay and
+    the reflex level after it (a still head, so exact)."""
+    from headneck.mechanics.dynamics import switch_correction
+    A, n = active.arrays, active.n_segments
+    c = A.consts
+    nd = len(active.drive_names)
+    h, theta = 1e-4, math.radians(4.0)
+    y0 = np.zeros(active.n_state)
+    y0[3 * (n - 1) + 2] = theta
+    y0[6 * n:6 * n + nd] = A.act_base                   # not yet at the hold's target
+    y0[6 * n + nd], y0[6 * n + nd + 1] = 2 * c[C_ONSET_ACCEL], c[C_DELAY] - 0.3 * h
+    y = y0.copy()
+    y[6 * n + nd], y[6 * n + nd + 1] = 2 * c[C_ONSET_ACCEL], c[C_DELAY] + 0.7 * h
+    O = Simulator(active).options
+    assert switch_correction(y0, y, h, n, O, A)
+    rate = lambda u: u / c[C_TAU_ACT] + (1 - u) / c[C_TAU_DEACT]
+    for j in range(nd):
+        ub = min(1.0, max(0.0, A.act_base[j] + A.act_hold[j] * theta))
+        a = ub + (A.act_base[j] - ub) * math.exp(-rate(ub) * 0.3 * h)
+        ut = A.act_level[j]
+        a = ut + (a - ut) * math.exp(-rate(ut) * 0.7 * h)
+        assert y[6 * n + j] == pytest.approx(a, rel=1e-13)
+        assert ub != A.act_base[j]                                    # the hold is in it
 
 
 @pytest.mark.slow
@@ -319,7 +367,7 @@ def test_gravity_start_is_in_equilibrium(active):
 
 
 @pytest.mark.slow
-def test_gravity_start_with_external_activation_holds_the_base_tone(active):
+def test_gravity_start_with_external_activation_is_the_reflex_rest(active):
     """activation="external" with gravity: the start is the reflex mode's rest, the activations
     at the postural hold's targets (the settling used to drop the tone and found no
     equilibrium); with the excitations held at those activations, nothing moves."""

@@ -44,14 +44,15 @@ CALIBRATED = {
     "hill.v_max": (8.0, "1/s", "maximum shortening velocity of the Hill muscles, optimal lengths per s", "6-12: 6 for the slow soleus and 12 for the other muscles in Geyer & Herr 2010, IEEE Trans Neural Syst Rehabil Eng 18:263; 10 the usual default (OpenSim; van den Bogert et al. 2011, Procedia IUTAM 2:297), 8 for older adults (Thelen 2003); neck muscles are 48-72 % type I fibres (Cornwall & Kennedy 2015, Eur Spine J 24:1986: scalenus anterior 72 %, longus capitis 49 %; splenius capitis 51 %, Biomol Biomed 2025;25:1351), which puts them toward the slow end; no neck model found that uses less than 10 (docs/validation_notes.md)"),
 }
 #: The extensors' base tone is not fitted to the subjects' responses: it is the tone at which the
-#: head settles under gravity at the file's posture (head-T1 rotation -0.6 deg after the settle,
-#: against +12.8 deg of sag at the flexors' 0.005; docs/validation_notes.md, session 14), inside
-#: the resting range. The neck's soft neutral zone makes that posture sensitive to it (+7.0 deg at
-#: 0.0175, -10.5 deg at 0.0225).
+#: head settles under gravity at the file's posture without the postural hold (head-T1 rotation
+#: -0.6 deg after the settle, against +12.8 deg of sag at the flexors' 0.005; docs/validation_notes.md,
+#: session 14), inside the resting range. Without the hold the neck's soft neutral zone makes that
+#: posture sensitive to it (+7.0 deg at 0.0175, -10.5 deg at 0.0225); with it the start is -0.02 deg.
 EXTENSOR_BASE = (0.02, "derived: the extensors' tone before the reflex at which the head settles "
-                 "under gravity at the file's posture (head-T1 rotation -0.6 deg after the settle, "
-                 "+12.8 deg of sag at 0.005; docs/validation_notes.md, session 14); range 0-0.05: "
-                 "resting neck EMG a few % of maximal [U]")
+                 "under gravity at the file's posture without the postural hold (head-T1 rotation "
+                 "-0.6 deg after the settle, +12.8 deg of sag at 0.005; docs/validation_notes.md, "
+                 "session 14; -0.02 deg with the hold); range 0-0.05: resting neck EMG a few % of "
+                 "maximal [U]")
 #: The postural hold before the reflex (1/rad of head flexion relative to T1; docs/model.md
 #: section 11): the drives' tone follows the head's angle, extensors up and flexors down as the
 #: head flexes, as the head-stabilizing neck reflexes do at rest (vestibulocollic and

@@ -23,9 +23,9 @@ INPUTS = (
     ("impact.Fx", "N", "Impact force on the head, x component (anterior), global frame"),
     ("impact.Fz", "N", "Impact force on the head, z component (superior), global frame"),
     ("excitation.flexors", "1", "Flexor excitation (0-1, drives the activation dynamics) of a set with Hill muscles when "
-     "activation_mode = external; ignored by the built-in reflex"),
+     "activation_mode = external (the run starts at the built-in rest: feed the activation.* outputs at t = 0 to hold it); ignored by the built-in reflex"),
     ("excitation.extensors", "1", "Extensor excitation (0-1, drives the activation dynamics) of a set with Hill muscles when "
-     "activation_mode = external; ignored by the built-in reflex"),
+     "activation_mode = external (the run starts at the built-in rest: feed the activation.* outputs at t = 0 to hold it); ignored by the built-in reflex"),
 )
 
 #: String parameters: name -> (default, description).

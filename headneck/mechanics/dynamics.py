@@ -114,7 +114,7 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
     s' = 1 once s > 0 or m > onset_accel, else 0 (a latch: s is the time since the onset).
     Drive j: u_j = level_j + g_j (θ + T θ̇), clipped to 0-1, once s > delay, else the postural
     hold base_j + k_j (θ + T θ̇), clipped to 0-1 (or the input excitation.<j>, clipped to 0-1,
-    when O.external_activation); θ is the head's flexion relative to the torso (segment 0),
+    when O.external_activation; a drive beyond the inputs keeps the hold); θ is the head's flexion relative to the torso (segment 0),
     g_j and k_j the drive's feedback and hold gains (1/rad; > 0 for extensors, which flexion
     stretches) and T the rate time (a PD head-angle controller, Nemirovsky & van Rooij 2010,
     Meijer et al. 2013; 0 gains give the plain base tone and step); a_j' = (u_j − a_j)(u_j/τ_act +
@@ -131,7 +131,7 @@ def activation_rates(y, u, n: int, O, A, ydot) -> None:
     err = feedback_error(y, n, c)
     for j in range(nd):
         if O.external_activation:
-            uj = min(1.0, max(0.0, u[5 + j])) if j < N_EXTERNAL_ACTIVATIONS else A.act_base[j]
+            uj = min(1.0, max(0.0, u[5 + j])) if j < N_EXTERNAL_ACTIVATIONS else hold_target(A, j, err)
         elif s > c[C_DELAY]:    # after the reflex: the level plus the head-angle feedback
             uj = reflex_target(A, j, err)
         else:                   # before it: the base tone plus the postural hold
@@ -154,9 +154,10 @@ def switch_correction(y0, y, h: float, n: int, O, A) -> bool:
       threshold is kept: m may have peaked above it inside the step;
     - the reflex: if s passed the delay during the step, each drive's activation is the exact
       solution of a' = (u − a)(u/τ_act + (1 − u)/τ_deact) with u the hold's target up to the
-      delay and the reflex's from then on (both head-angle terms taken at the step's end); if the
-      onset was moved and the step ends before the delay, the base phase's exact solution (a
-      stage after the moved onset may have seen s past a delay shorter than the step).
+      delay and the reflex's from then on (both head-angle terms taken at the step's end: exact
+      for a still head, otherwise second order in the step); if the onset was moved, the step
+      ends before the delay and the delay is shorter than the step, the hold phase's solution
+      (a stage after the moved onset may have seen s past the delay).
 
     Returns True if it changed y (the step's last stage then no longer matches its end)."""
     nd = A.act_base.shape[0]
@@ -173,8 +174,8 @@ def switch_correction(y0, y, h: float, n: int, O, A) -> bool:
     if O.external_activation or s0 > delay:
         return moved
     before = s1 <= delay                                   # the step ends before the reflex
-    if before and not moved:
-        return False
+    if before and not (moved and delay < h):   # no stage can have seen the reflex
+        return moved
     err = feedback_error(y, n, c)
     t_sw = h if before else h - (s1 - delay)               # from the step's start to the switch
     for j in range(nd):

@@ -330,7 +330,7 @@ FILE_SCHEMA = S.Table(
          "drives": S.Map(S.Table({"base": _value("fraction"), "level": _value("fraction")},
                                  {"feedback": _value("gain"), "hold": _value("gain")},   # 1/rad
                                  section=True),
-                         min_items=1, what="NAME = {base, level}")})},
+                         min_items=1, what="NAME = {base, level[, feedback, hold]}")})},
     section=True)
 
 

@@ -39,8 +39,10 @@ def _entry(dispatcher, args: tuple):
 
 
 def initial_state(model: Model, options: Options | None = None) -> np.ndarray:
-    """The initial state at rest: the unloaded posture, activations at their base levels, no
-    onset; with ``options.gravity``, the static equilibrium under gravity (:func:`settle`)."""
+    """The initial state at rest: the unloaded posture, activations at their base levels (the
+    postural hold's targets there), no onset; with ``options.gravity``, the static equilibrium
+    under gravity with the activations at the hold's targets of the settled posture
+    (:func:`settle`)."""
     n = model.n_segments
     y = np.zeros(model.n_state)
     y[0:3 * n:3] = model.arrays.p0[:, 0]
@@ -167,7 +169,9 @@ class Simulator:
     base ("T3": T3 alone; "T1": T3, T2 and T1 ride as one body), whose CG acceleration the torso
     inputs give. ``impact_point``: head-frame point (m) of the impact force. ``activation``:
     "reflex" (the set's built-in reflex drives the Hill muscles) or "external" (the inputs
-    excitation.flexors / excitation.extensors do). ``dt`` None: the set's [solver] step.
+    excitation.flexors / excitation.extensors do; the run starts at the reflex mode's rest,
+    the activations at the postural hold's targets, which the outputs activation.* give at
+    t = 0: external mode has no hold, so excitations held at those values keep that rest). ``dt`` None: the set's [solver] step.
 
     ``method``: a name of ``headneck.mechanics.integrators.METHODS``, None for the set's own
     ([solver] method, else RK4). A fixed-step method (RK4; the additive pairs ARK3 and ARK4, which
