@@ -6,15 +6,17 @@ Objective per subject: the sum of squared normalised errors of the peak head rot
 T1 (/ 15 % of the subject's peak), its time (/ 15 ms), the peak head resultant acceleration
 (/ 25 %), the least rotation over 150-300 ms, the rebound (/ 15°), and for each ISO/TS 18571 target channel (rotation,
 z, resultant acceleration) its shortfall below the target rating 0.80 (/ 0.1; nothing above
-it); a set's objective is the mean over the subjects. A grid point is chosen by the least mean
-objective over the subjects it is fitted on (CRITERION); the other criterion, the issue's targets
+it); a set's objective is the mean over the subjects. Two criteria choose a grid point
+(CRITERIA): the least mean objective over the subjects it is fitted on, or the issue's targets
 met first (headneck.validation.volunteers.targets, all eight per subject) and the objective among
-the points that meet as many, is kept for comparison. The choice between the two is made out of
-sample, fitted on three subjects and predicting the fourth (:func:`compare`, on every report):
-when first compared (session 14, docs/validation_notes.md) the objective predicted 15 of 32
-targets and the count 12, a count being a step function that overfits three subjects. Only a point where the
-set's own step is converged is taken (:func:`step_check`): ranked best first, the first that
-passes."""
+the points that meet as many; CRITERION is the one that chooses the shipped point, the other is
+kept for comparison. The choice between the two is made out of sample, fitted on three subjects
+and predicting the fourth (:func:`compare`, on every report), and follows that comparison: when
+first compared (session 14, docs/validation_notes.md) the objective predicted 15 of 32 targets and
+the count 12 (a count is a step function that can overfit three subjects); on the set with the
+postural hold (session 15) the count predicts 18 of 32 (mean objective 4.1 on the left-out
+subject) and the objective 17 (5.0), so the count chooses. Only a point where the set's own step
+is converged is taken (:func:`step_check`): ranked best first, the first that passes."""
 from __future__ import annotations
 
 import dataclasses
@@ -134,7 +136,7 @@ def grid(ps: ParameterSet, subjects, data_dir=None) -> dict[tuple, dict[str, tup
 
 #: Criteria of :func:`best`, and the one that chooses the shipped point (see the module's text).
 CRITERIA: tuple[str, ...] = ("objective", "targets")
-CRITERION: str = "objective"
+CRITERION: str = "targets"
 
 
 def ranking(table: dict[tuple, dict[str, tuple[float, int]]], fit, by: str = CRITERION) -> list:
