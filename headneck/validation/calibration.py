@@ -14,7 +14,7 @@ kept for comparison. The choice between the two is made out of sample, fitted on
 and predicting the fourth (:func:`compare`, on every report), and follows that comparison: when
 first compared (session 14, docs/validation_notes.md) the objective predicted 15 of 32 targets and
 the count 12 (a count is a step function that can overfit three subjects); on the set with the
-postural hold (session 15) the count predicts 18 of 32 (mean objective 4.1 on the left-out
+postural hold (session 15) the count predicts 18 of 32 (mean objective 4.0 on the left-out
 subject) and the objective 17 (5.0), so the count chooses. Only a point where the set's own step
 is converged is taken (:func:`step_check`): ranked best first, the first that passes."""
 from __future__ import annotations
