@@ -120,17 +120,13 @@ def drives(ps: ParameterSet, delay: float | None = None, onset_accel: float | No
            tau_act: float | None = None, **levels: float) -> ParameterSet:
     """Drive levels after the reflex (flexors=, extensors=), the reflex delay (s), the
     torso acceleration that marks the onset (m/s^2) and the activation time constant (s)."""
-    act = dict(ps.activation)
+    act = dict(_drive_values(ps, "level", levels).activation)
     if tau_act is not None:
         act["tau_act"] = Value(tau_act, PROBE)
-    dr = {k: dict(v) for k, v in act["drives"].items()}
-    for name, value in levels.items():
-        dr[name]["level"] = Value(value, PROBE)
     if delay is not None:
         act["delay"] = Value(delay, PROBE)
     if onset_accel is not None:
         act["onset_accel"] = Value(onset_accel, PROBE)
-    act["drives"] = dr
     return dc.replace(ps, activation=act)
 
 

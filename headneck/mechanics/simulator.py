@@ -58,7 +58,8 @@ def settle(model: Model, y0: np.ndarray, options: Options, tol: float = 1e-4,
            duration: float = 5.0, zeta: float = 1e-3) -> np.ndarray:
     """Static equilibrium of the segments above the rigid base under gravity (and the muscle
     tone: the base with the postural hold), by dynamic relaxation: RK4 steps of the model's own
-    equations without their velocity-dependent forces (the same statics; :func:`_without_damping`), the base held and a
+    equations without their velocity-dependent forces (the same statics;
+    :func:`_without_damping`), the base held and a
     fraction ``zeta`` of every velocity removed after each step (about critical damping of the
     slowest, 1-3 rad/s, mode), until the largest generalised force on a free segment is below
     ``tol`` (N, N m), at most ``duration`` s; if it does not settle, the static equilibrium is
@@ -171,7 +172,8 @@ class Simulator:
     "reflex" (the set's built-in reflex drives the Hill muscles) or "external" (the inputs
     excitation.flexors / excitation.extensors do; the run starts at the reflex mode's rest,
     the activations at the postural hold's targets, which the outputs activation.* give at
-    t = 0: external mode has no hold, so excitations held at those values keep that rest). ``dt`` None: the set's [solver] step.
+    t = 0: external mode has no hold, so excitations held at those values keep that rest).
+    ``dt`` None: the set's [solver] step.
 
     ``method``: a name of ``headneck.mechanics.integrators.METHODS``, None for the set's own
     ([solver] method, else RK4). A fixed-step method (RK4; the additive pairs ARK3 and ARK4, which
