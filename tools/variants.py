@@ -13,6 +13,7 @@ units; ``python tools/variants.py NAME[:key=value,...] ...`` applies them in ord
     python tools/variants.py muscle_damping:factor=2.78
     python tools/variants.py segment:name=head,inertia=0.0178
     python tools/variants.py strut:length=0.1 muscle_scale:factor=0.6,drive=extensors,on=head
+    python tools/variants.py redrive:prefix=sternocleidomastoid,drive=scm,level=0.4 drives:flexors=1.0
 
 Nothing here is shipped: a variant that meets more targets goes into tools/make_active.py.
 """
@@ -180,6 +181,21 @@ def drive_hold(ps: ParameterSet, **gains: float) -> ParameterSet:
     return _drive_values(ps, "hold", gains)
 
 
+def redrive(ps: ParameterSet, prefix: str = "hyoid.", drive: str = "hyoid", like: str = "flexors",
+            **values: float) -> ParameterSet:
+    """The Hill muscles whose names start with ``prefix`` ("a+b": either) moved to a drive of
+    their own, ``drive``, a copy of drive ``like`` with ``values`` (base=, level=, hold=, ...)
+    set: level-specific or group-specific activation (one more activation state)."""
+    pre = tuple(prefix.split("+"))
+    act = dict(ps.activation)
+    dr = {k: dict(v) for k, v in act["drives"].items()}
+    dr[drive] = {**dr[like], **{k: Value(v, PROBE) for k, v in values.items()}}
+    act["drives"] = dr
+    return dc.replace(ps, activation=act, muscles=tuple(
+        dc.replace(mu, drive=drive) if mu.law == "hill" and mu.name.startswith(pre) else mu
+        for mu in ps.muscles))
+
+
 def ligament_length(ps: ParameterSet, factor: float = 1.0,
                     names: str = "AAOM.C0_C1+PAOM.C0_C1+TM.C0_C2+ALAR.C0_C2+APL.C0_C2") -> ParameterSet:
     """The toe-and-linear curves of the ligaments ``names`` ("A+B"; "" every one) stretched
@@ -272,7 +288,7 @@ def hyoid_on(ps: ParameterSet, segment: str = "head") -> ParameterSet:
 
 
 VARIANTS = {f.__name__: f for f in (strut, ligament_length, disc_tension, drive_base, drive_hold, facet_length, stop_modulus, muscle_damping, segment, hill, drives,
-                                      paom_myklebust, muscle_scale, fibre, dashpots, hyoid_on, drive_feedback)}
+                                      paom_myklebust, muscle_scale, fibre, dashpots, hyoid_on, drive_feedback, redrive)}
 
 
 def _pairs(items) -> dict[str, float | str]:
