@@ -152,6 +152,17 @@ def disc_tension(ps: ParameterSet, factor: float = 0.25, levels: str = "") -> Pa
         and (want is None or sp.level in want) else sp for sp in ps.springs))
 
 
+def disc_stiffness(ps: ParameterSet, factor: float = 1.0, springs: str = "K1+K2+K3",
+                   levels: str = "") -> ParameterSet:
+    """The stiffness of the disc springs ``springs`` ("K1+K2+K3": the axial ones; K4, K5 the
+    diagonals) at ``levels`` ("" every level) times ``factor``."""
+    want, which = _levels(levels), set(springs.split("+"))
+    return dc.replace(ps, springs=tuple(
+        dc.replace(sp, stiffness=Value(sp.stiffness.value * factor, PROBE))
+        if sp.structure == "disk" and sp.name.rsplit(".", 1)[-1] in which
+        and (want is None or sp.level in want) else sp for sp in ps.springs))
+
+
 def _drive_values(ps: ParameterSet, key: str, values: dict[str, float]) -> ParameterSet:
     """The drives' ``key`` (base, level, feedback, hold) set per drive name."""
     act = dict(ps.activation)
@@ -288,7 +299,8 @@ def hyoid_on(ps: ParameterSet, segment: str = "head") -> ParameterSet:
 
 
 VARIANTS = {f.__name__: f for f in (strut, ligament_length, disc_tension, drive_base, drive_hold, facet_length, stop_modulus, muscle_damping, segment, hill, drives,
-                                      paom_myklebust, muscle_scale, fibre, dashpots, hyoid_on, drive_feedback, redrive)}
+                                      paom_myklebust, muscle_scale, fibre, dashpots, hyoid_on, drive_feedback, redrive,
+                                      disc_stiffness)}
 
 
 def _pairs(items) -> dict[str, float | str]:
