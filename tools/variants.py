@@ -40,24 +40,29 @@ def _levels(levels: str) -> set[str] | None:
     return set(levels.split("+")) if levels else None
 
 
+def _disc_springs(ps: ParameterSet, change, springs: str = "K1+K2+K3", levels: str = "") -> ParameterSet:
+    """The set with ``change(spring)`` applied to the disc springs ``springs`` ("K1+K2+K3": the
+    axial ones; K4, K5 the diagonals) at ``levels`` ("C4_C5+C5_C6"; "" every level)."""
+    want, which = _levels(levels), set(springs.split("+"))
+    return dc.replace(ps, springs=tuple(
+        change(sp) if sp.structure == "disk" and sp.name.rsplit(".", 1)[-1] in which
+        and (want is None or sp.level in want) else sp for sp in ps.springs))
+
+
 def strut(ps: ParameterSet, length: float = 0.004, levels: str = "") -> ParameterSet:
     """The disc's axial springs K1-K3 with both ends moved ``length`` (m) into the vertebral
     bodies along the spring's line: same k, rest length from the new geometry, so the axial and
     bending stiffness stay and the geometric shear stiffness -P/L of a compressed pinned strut
     (the column's shear instability) is divided by the length ratio. levels: "C4_C5+C5_C6"."""
     cg = {s.name: np.asarray(s.cg.value, float) for s in ps.segments}
-    want = _levels(levels)
-    out = []
-    for sp in ps.springs:
-        if (sp.structure == "disk" and sp.name.rsplit(".", 1)[-1] in ("K1", "K2", "K3")
-                and (want is None or sp.level in want)):
-            pa = cg[sp.a.segment] + (sp.a.x, sp.a.z)
-            pb = cg[sp.b.segment] + (sp.b.x, sp.b.z)
-            u = (pb - pa) / np.linalg.norm(pb - pa)
-            sp = dc.replace(sp, a=dc.replace(sp.a, x=sp.a.x - length * u[0], z=sp.a.z - length * u[1]),
-                            b=dc.replace(sp.b, x=sp.b.x + length * u[0], z=sp.b.z + length * u[1]))
-        out.append(sp)
-    return dc.replace(ps, springs=tuple(out))
+
+    def longer(sp):
+        pa = cg[sp.a.segment] + (sp.a.x, sp.a.z)
+        pb = cg[sp.b.segment] + (sp.b.x, sp.b.z)
+        u = (pb - pa) / np.linalg.norm(pb - pa)
+        return dc.replace(sp, a=dc.replace(sp.a, x=sp.a.x - length * u[0], z=sp.a.z - length * u[1]),
+                          b=dc.replace(sp.b, x=sp.b.x + length * u[0], z=sp.b.z + length * u[1]))
+    return _disc_springs(ps, longer, levels=levels)
 
 
 def facet_length(ps: ParameterSet, length: float = 0.002, levels: str = "C0_C1") -> ParameterSet:
@@ -145,22 +150,16 @@ def paom_myklebust(ps: ParameterSet, failure_force: float = 83.0, failure: float
 def disc_tension(ps: ParameterSet, factor: float = 0.25, levels: str = "") -> ParameterSet:
     """The disc's axial springs (K1-K3) at ``levels`` ("" every level) bimodular: their
     stiffness while stretched ``factor`` times the compressive one (Spring.tension)."""
-    want = _levels(levels)
-    return dc.replace(ps, springs=tuple(
-        dc.replace(sp, tension=Value(sp.stiffness.value * factor, PROBE))
-        if sp.structure == "disk" and sp.name.rsplit(".", 1)[-1] in ("K1", "K2", "K3")
-        and (want is None or sp.level in want) else sp for sp in ps.springs))
+    return _disc_springs(ps, lambda sp: dc.replace(sp, tension=Value(sp.stiffness.value * factor, PROBE)),
+                         levels=levels)
 
 
 def disc_stiffness(ps: ParameterSet, factor: float = 1.0, springs: str = "K1+K2+K3",
                    levels: str = "") -> ParameterSet:
     """The stiffness of the disc springs ``springs`` ("K1+K2+K3": the axial ones; K4, K5 the
     diagonals) at ``levels`` ("" every level) times ``factor``."""
-    want, which = _levels(levels), set(springs.split("+"))
-    return dc.replace(ps, springs=tuple(
-        dc.replace(sp, stiffness=Value(sp.stiffness.value * factor, PROBE))
-        if sp.structure == "disk" and sp.name.rsplit(".", 1)[-1] in which
-        and (want is None or sp.level in want) else sp for sp in ps.springs))
+    return _disc_springs(ps, lambda sp: dc.replace(sp, stiffness=Value(sp.stiffness.value * factor, PROBE)),
+                         springs, levels)
 
 
 def _drive_values(ps: ParameterSet, key: str, values: dict[str, float]) -> ParameterSet:
