@@ -297,9 +297,27 @@ def hyoid_on(ps: ParameterSet, segment: str = "head") -> ParameterSet:
         for mu in ps.muscles))
 
 
+def chin_gap(ps: ParameterSet, offset: float = 0.01) -> ParameterSet:
+    """The chest line of the chin-chest contact moved ``offset`` (m) toward the chin along its
+    normal (the posture at rest): thicker soft tissue over the sternum, or a chin that meets the
+    chest earlier in flexion."""
+    cg = {s.name: np.asarray(s.cg.value, float) for s in ps.segments}
+    out = []
+    for f in ps.facets:
+        if f.kind == "chin_chest":
+            lo = np.asarray(f.lower_surface.value, float)
+            up = np.asarray(f.upper_surface.value, float) + cg[f.upper] - cg[f.lower]
+            t = (lo[1] - lo[0]) / np.linalg.norm(lo[1] - lo[0])
+            n = np.array([-t[1], t[0]])
+            n = n if (up.mean(0) - lo.mean(0)) @ n > 0 else -n
+            f = dc.replace(f, lower_surface=dc.replace(f.lower_surface, value=(lo + offset * n).tolist()))
+        out.append(f)
+    return dc.replace(ps, facets=tuple(out))
+
+
 VARIANTS = {f.__name__: f for f in (strut, ligament_length, disc_tension, drive_base, drive_hold, facet_length, stop_modulus, muscle_damping, segment, hill, drives,
                                       paom_myklebust, muscle_scale, fibre, dashpots, hyoid_on, drive_feedback, redrive,
-                                      disc_stiffness)}
+                                      disc_stiffness, chin_gap)}
 
 
 def _pairs(items) -> dict[str, float | str]:
