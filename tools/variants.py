@@ -36,6 +36,11 @@ from headneck.validation import volunteers as vol
 PROBE = "tools/variants.py (a probe, not shipped)"
 
 
+def _cgs(ps: ParameterSet) -> dict[str, np.ndarray]:
+    """{segment: its centre of mass (m, global, reference posture)}: the origin of its points."""
+    return {s.name: np.asarray(s.cg.value, float) for s in ps.segments}
+
+
 def _levels(levels: str) -> set[str] | None:
     return set(levels.split("+")) if levels else None
 
@@ -54,7 +59,7 @@ def strut(ps: ParameterSet, length: float = 0.004, levels: str = "") -> Paramete
     bodies along the spring's line: same k, rest length from the new geometry, so the axial and
     bending stiffness stay and the geometric shear stiffness -P/L of a compressed pinned strut
     (the column's shear instability) is divided by the length ratio. levels: "C4_C5+C5_C6"."""
-    cg = {s.name: np.asarray(s.cg.value, float) for s in ps.segments}
+    cg = _cgs(ps)
 
     def longer(sp):
         pa = cg[sp.a.segment] + (sp.a.x, sp.a.z)
@@ -197,11 +202,11 @@ def redrive(ps: ParameterSet, prefix: str = "hyoid.", drive: str = "hyoid", like
     their own, ``drive``, a copy of drive ``like`` with ``values`` (base=, level=, hold=, ...)
     set: level-specific or group-specific activation (one more activation state)."""
     pre = tuple(prefix.split("+"))
-    act = dict(ps.activation)
-    dr = {k: dict(v) for k, v in act["drives"].items()}
-    dr[drive] = {**dr[like], **{k: Value(v, PROBE) for k, v in values.items()}}
-    act["drives"] = dr
-    return dc.replace(ps, activation=act, muscles=tuple(
+    act = ps.activation
+    ps = dc.replace(ps, activation={**act, "drives": {**act["drives"], drive: dict(act["drives"][like])}})
+    for key, value in values.items():
+        ps = _drive_values(ps, key, {drive: value})
+    return dc.replace(ps, muscles=tuple(
         dc.replace(mu, drive=drive) if mu.law == "hill" and mu.name.startswith(pre) else mu
         for mu in ps.muscles))
 
@@ -285,7 +290,7 @@ def hyoid_on(ps: ParameterSet, segment: str = "head") -> ParameterSet:
     """Every hyoid-muscle end that rides with C3 moved onto ``segment`` at the same place of
     the reference posture (the hyoid bone carried by the mandible: the limit of stiff
     suprahyoids, whose ends then share one segment, against the shipped C3 limit)."""
-    cg = {s.name: np.asarray(s.cg.value, float) for s in ps.segments}
+    cg = _cgs(ps)
 
     def move(p):
         if p.segment != "C3":
@@ -301,7 +306,7 @@ def chin_gap(ps: ParameterSet, offset: float = 0.01) -> ParameterSet:
     """The chest line of the chin-chest contact moved ``offset`` (m) toward the chin along its
     normal (the posture at rest): thicker soft tissue over the sternum, or a chin that meets the
     chest earlier in flexion."""
-    cg = {s.name: np.asarray(s.cg.value, float) for s in ps.segments}
+    cg = _cgs(ps)
     out = []
     for f in ps.facets:
         if f.kind == "chin_chest":
