@@ -37,17 +37,24 @@ T1 is taken as rigidly joined to T3 and the torso (the README's reading), so the
 drive the model's base segment T3 directly; the offset between the T1 and T3 points is ignored
 (at about 0.04 m and 600 rad/s² it would change the linear acceleration by about 2.5 g).
 
-- torso.ax, torso.az: T1 linear accelerations, filtered with the SAE J211-1 CFC 60 filter
+- torso.ax: the T1 x accelerometer, filtered with the SAE J211-1 CFC filter
   (`headneck.analysis.filters.cfc_filter`: 4-pole phaseless Butterworth, ends extended by point
-  reflection over 10 ms). CFC 60 is the class SAE J211-1's recommendations give sled
-  acceleration (Appendix E, recalled, not re-read; it lists spine accelerations under CFC 180),
-  the class NIC uses for T1 x acceleration (literature.md section 4), and the one the data README
-  suggests against the T1 z spikes near 100 ms. It does not
-  remove them: subject 1635's T1 z still peaks at +88/-63 g after CFC 60 (raw +108/-71 g). The
-  spikes alternate in sign within a few ms, so they move T1 little (the CFC 60 T1 z acceleration
-  integrates twice to the t1_z channel within 0.5 mm), but they do act on the neck as a short
-  vertical shake. Pass ``cfc=20`` to damp them (1635: +25/-18 g); that costs 2-6 g of the T1 x
-  peak and moves the integrated T1 z by up to 4 mm.
+  reflection over 10 ms) at CFC 20 (`cfc`). SAE J211-1's recommendations give sled acceleration
+  CFC 60 (Appendix E, recalled, not re-read; it lists spine accelerations under CFC 180), and
+  NIC uses CFC 60 for T1 x (literature.md section 4); the default is lower because the T1 x
+  channel rings at 40-80 Hz through the T1 mount's jolt near 100 ms: its content above CFC 20 is
+  largest at the sample of the z jolt in 1635 and 1644 (98.5 and 96.0 ms) and within 5 ms of it
+  in 1637 and 1639, and it is 17-23 % of the channel's energy over 50-250 ms, where the head's
+  accelerometers carry 4-10 % (`mount_jolt`, `energy_shares`; docs/validation.md section 2).
+  The filter keeps the velocity change (-16.7 ... -17.4 m/s, to 0.04 m/s) and takes 4-6 g off
+  the first trough at 82-88 ms, where the ringing starts (1.3 g in 1639).
+- torso.az: T1 z from its displacement channel (`t1_z`), filtered at CFC 20 (`z_cfc`) and
+  differentiated twice, against the same jolt; or from the accelerometer, filtered at `z_cfc`.
+  The jolt swings the accelerometer by +88/-63 g in 1635 even after CFC 60 (raw +108/-71 g) and
+  the displacement by 10-18 mm in 12 ms, while the head feels nothing of it. The spikes
+  alternate in sign within a few ms, so they move T1 little (the CFC 60 T1 z acceleration
+  integrates twice to the t1_z channel within 0.5 mm), but they would act on the neck as a short
+  vertical shake; CFC 20 damps them (1635: +25/-18 g).
 - torso.alpha: the T1 rotation (deg -> rad) is filtered with CFC 60, then differentiated twice
   with second-order central differences (`headneck.analysis.filters.differentiate`;
   second-order one-sided differences at the two end samples). CFC 60 is kept: the rotation channel is already smooth
@@ -72,7 +79,7 @@ from pathlib import Path
 import numpy as np
 
 from headneck.errors import ScenarioError
-from headneck.analysis.filters import cfc_filter, differentiate, integrate
+from headneck.analysis.filters import cfc_filter, differentiate, energy_above, integrate
 from headneck.schema import read_text, short
 
 #: Standard gravity, m/s² (CGPM 1901; ISO 80000-3), used to convert g to m/s².
@@ -82,7 +89,7 @@ G0: float = 9.80665
 DEFAULT_DATA_DIR: Path = Path(__file__).resolve().parent / "data" / "nbdl-15g-frontal"
 
 #: Default filter classes of the torso drive (SAE J211-1 CFC, Hz); see the module docstring.
-DEFAULT_CFC: float = 60.0
+DEFAULT_CFC: float = 20.0     # T1 x channel: the T1 mount's jolt is in x too (docs/validation.md section 2)
 DEFAULT_ROT_CFC: float = 60.0
 DEFAULT_Z_CFC: float = 20.0   # T1 z channel: against the T1 mount's jolt (docs/validation.md section 2)
 
@@ -217,6 +224,34 @@ def torso_inputs(
     rot = cfc_filter(subj.t1_rot, dt, rot_cfc)  # SAE J211-1 CFC filter of T1 rotation
     u[:, 2] = differentiate(differentiate(rot, dt), dt)  # α = d²θ/dt², central differences
     return subj.time.copy(), u
+
+
+#: Window (s) of the jolt search and of the energy shares (the pulse and the head's response).
+JOLT_WINDOW: tuple[float, float] = (0.05, 0.25)
+
+
+def mount_jolt(subject: NBDLSubject, cfc: float = DEFAULT_Z_CFC,
+               window: tuple[float, float] = JOLT_WINDOW) -> dict[str, tuple[float, float]]:
+    """Where each T1 accelerometer's content above CFC ``cfc`` (the raw channel minus its
+    filtered copy) is largest within ``window`` (s): {"t1_ax": (time s, value m/s²), "t1_az":
+    ...}. The T1 mount's jolt near 100 ms shows in both channels at the same sample."""
+    w = (subject.time >= window[0]) & (subject.time <= window[1])
+    out = {}
+    for name in ("t1_ax", "t1_az"):
+        raw = getattr(subject, name)
+        hi = np.where(w, raw - cfc_filter(raw, subject.dt, cfc), 0.0)  # content above the class
+        k = int(np.argmax(np.abs(hi)))
+        out[name] = (float(subject.time[k]), float(hi[k]))
+    return out
+
+
+def energy_shares(subject: NBDLSubject, f_hz: float = DEFAULT_Z_CFC,
+                  window: tuple[float, float] = JOLT_WINDOW) -> dict[str, float]:
+    """{channel: share of its energy above f_hz (Hz) within window (s)} for the T1 and head
+    linear accelerometers (`headneck.analysis.filters.energy_above`)."""
+    w = (subject.time >= window[0]) & (subject.time <= window[1])
+    return {name: energy_above(getattr(subject, name)[w], subject.dt, f_hz)
+            for name in ("t1_ax", "t1_az", "head_ax", "head_az")}
 
 
 def head_relative_from_accelerations(subject: NBDLSubject) -> tuple[np.ndarray, np.ndarray]:

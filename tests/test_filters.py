@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from headneck.analysis import filters
 from headneck.analysis.filters import cfc_filter, differentiate, integrate
 
 CLASSES = (60, 180, 600, 1000)
@@ -176,3 +177,16 @@ def test_equals_scipy_lfilter_bit_for_bit() -> None:
         k = _extension_length(n, dt, cfc)
         assert np.array_equal(cfc_filter(x, dt, cfc), ref[k:k + n]), (n, m, dt, cfc)
         assert np.array_equal(cfc_filter(x[:, 0], dt, cfc), ref[k:k + n, 0])
+
+
+def test_energy_above_splits_two_tones() -> None:
+    # equal-amplitude 5 Hz and 100 Hz tones: half the energy above 20 Hz, none of a tone alone
+    dt = 1e-4
+    t = np.arange(0.0, 1.0, dt)
+    low, high = np.sin(2 * np.pi * 5 * t), np.sin(2 * np.pi * 100 * t)
+    assert filters.energy_above(low, dt, 20.0) < 1e-3
+    assert filters.energy_above(high, dt, 20.0) > 0.999
+    assert filters.energy_above(low + high, dt, 20.0) == pytest.approx(0.5, abs=0.01)
+    assert filters.energy_above(np.ones(50), dt, 20.0) == 0.0
+    with pytest.raises(ValueError, match="f_hz"):
+        filters.energy_above(low, dt, -1.0)

@@ -23,9 +23,9 @@ TARGETS = ("peak", "time", "ares", "iso.rot", "iso.z", "iso.ares", "rebound", "r
 #: (subject, target) pairs the shipped active set misses (docs/validation.md section 2).
 KNOWN_MISSES: set[tuple[str, str]] = {
     ("1635", "iso.ares"), ("1635", "rom"),
-    ("1637", "time"), ("1637", "ares"), ("1637", "iso.rot"), ("1637", "iso.z"), ("1637", "iso.ares"),
+    ("1637", "time"), ("1637", "iso.rot"), ("1637", "iso.z"), ("1637", "iso.ares"),
     ("1637", "rom"),
-    ("1639", "iso.ares"), ("1639", "rom"),
+    ("1639", "rom"),
     ("1644", "iso.ares"), ("1644", "rom"),
 }
 #: Built-in scenarios whose range-of-motion bound the shipped active set misses.

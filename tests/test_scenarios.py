@@ -146,7 +146,7 @@ def test_nbdl_scenario_fields() -> None:
     assert s.base == "prescribed"
     assert s.duration == pytest.approx(0.299)
     assert isinstance(s.reference, nbdl.NBDLSubject) and s.reference.subject == "1635"
-    assert s.params == {"cfc": 60.0, "rot_cfc": 60.0, "duration": pytest.approx(0.299),
+    assert s.params == {"cfc": 20.0, "rot_cfc": 60.0, "duration": pytest.approx(0.299),
                         "t1_z": "displacement", "gravity": True, "z_cfc": 20.0}
     assert s.rigid_base == "T1" and s.gravity
     np.testing.assert_array_equal(s.inputs(np.array([0.1, 0.2]))[:, 3:], 0.0)
@@ -234,11 +234,38 @@ def test_torso_inputs_cfc_parameters() -> None:
     s20 = get_scenario("nbdl-15g-1635").inputs(t)
     assert np.max(np.abs(s20[:, 1])) < 0.5 * np.max(np.abs(s60[:, 1]))
     np.testing.assert_array_equal(s20[:, [0, 2]], s60[:, [0, 2]])
-    x20 = get_scenario("nbdl-15g-1635", cfc=20.0).inputs(t)
-    np.testing.assert_array_equal(x20[:, 1], s20[:, 1])
-    assert not np.allclose(x20[:, 0], s20[:, 0])
+    x60 = get_scenario("nbdl-15g-1635", cfc=60.0).inputs(t)     # the default x class is 20
+    np.testing.assert_array_equal(x60[:, 1], s20[:, 1])
+    assert np.max(np.abs(s20[:, 0] - np.mean(s20[:, 0]))) < 0.75 * np.max(np.abs(x60[:, 0] - np.mean(x60[:, 0])))
     with pytest.raises(ScenarioError, match="z_cfc"):
         get_scenario("nbdl-15g-1635", z_cfc=0.0)
+
+
+def test_mount_jolt_finds_a_burst_in_both_channels() -> None:
+    # a smooth 15 g pulse with a 60 Hz burst centred at 98 ms in x and z: the largest content
+    # above CFC 20 lies on the burst in both channels, and the burst carries the energy share
+    subj = nbdl.load_subject(1635)
+    t = subj.time
+    pulse = -15 * nbdl.G0 * np.exp(-(((t - 0.12) / 0.04) ** 2))
+    burst = 20 * nbdl.G0 * np.sin(2 * np.pi * 60 * (t - 0.098)) * np.exp(-(((t - 0.098) / 0.006) ** 2))
+    quiet = dataclasses.replace(subj, t1_ax=pulse, t1_az=0 * pulse, head_ax=pulse, head_az=0 * pulse)
+    loud = dataclasses.replace(quiet, t1_ax=pulse + burst, t1_az=burst)
+    for ch in ("t1_ax", "t1_az"):
+        time, value = nbdl.mount_jolt(loud)[ch]
+        assert abs(time - 0.098) < 0.006 and abs(value) > 10 * nbdl.G0
+    assert nbdl.energy_shares(quiet)["t1_ax"] < 0.01 < 0.1 < nbdl.energy_shares(loud)["t1_ax"]
+
+
+def test_t1_x_rings_with_the_z_jolt_in_the_subject_files() -> None:
+    # the evidence for filtering T1 x at the z channel's class (docs/validation.md section 2):
+    # the x content above CFC 20 peaks at the z jolt's sample in 1635 and 1644, within 6 ms in
+    # the others, and is a larger share of T1 x than of the head's x
+    for sid in nbdl.list_subjects():
+        subj = nbdl.load_subject(sid)
+        jolt, share = nbdl.mount_jolt(subj), nbdl.energy_shares(subj)
+        dt = abs(jolt["t1_ax"][0] - jolt["t1_az"][0])
+        assert dt == 0.0 if sid in ("1635", "1644") else dt < 0.0065, (sid, jolt)
+        assert share["t1_ax"] > 1.5 * share["head_ax"], (sid, share)
 
 
 # ---------------------------------------------------------------------------------------------

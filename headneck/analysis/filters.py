@@ -27,7 +27,8 @@ scipy's to the last bit without importing scipy (whose signal package alone take
 import) or compiling anything (a record of a few thousand samples filters in milliseconds).
 
 `differentiate` uses second-order central differences inside and second-order one-sided
-differences at the ends (numpy.gradient, edge_order=2); `integrate` is the cumulative trapezoid.
+differences at the ends (numpy.gradient, edge_order=2); `integrate` is the cumulative trapezoid;
+`energy_above` the share of a signal's energy above a frequency (Hann-windowed periodogram).
 """
 
 from __future__ import annotations
@@ -167,6 +168,18 @@ def integrate(x: np.ndarray, dt: float, x0: float = 0.0) -> np.ndarray:
     y[0] = x0
     y[1:] = x0 + np.cumsum(inc, axis=0)
     return y.reshape(np.shape(x)) if np.ndim(x) == 1 else y
+
+
+def energy_above(x: np.ndarray, dt: float, f_hz: float) -> float:
+    """Fraction (0-1) of the energy of the 1-D signal x (step dt, s) at frequencies above f_hz
+    (Hz): its periodogram after the mean is taken out and a Hann window applied."""
+    data = _as_signal(x)[:, 0]
+    _check_dt(dt)
+    if not (math.isfinite(f_hz) and f_hz >= 0.0):
+        raise ValueError(f"energy_above: f_hz must be a non-negative frequency (Hz), got {f_hz!r}")
+    p = np.abs(np.fft.rfft((data - data.mean()) * np.hanning(data.size))) ** 2  # periodogram
+    total = float(p.sum())
+    return float(p[np.fft.rfftfreq(data.size, dt) > f_hz].sum()) / total if total > 0.0 else 0.0
 
 
 def _as_signal(x: np.ndarray) -> np.ndarray:

@@ -230,9 +230,10 @@ def _nbdl_overlays(R: _Report, figs: Path, sets: Sequence[str], subjects, data_d
 
 
 def _nbdl_t1z(R: _Report, set_name: str, subjects, data_dir, runs: list, model: Model) -> None:
-    """Why T1 z comes from the displacement channel, and the model's response to each choice."""
+    """How the T1 x and z channels are filtered (the mount's jolt), and the model's response to
+    each choice."""
     from . import volunteers as vol
-    R.w("### The T1 z input: channel and filter", "",
+    R.w("### The T1 inputs: channels and filters", "",
         "Near 100 ms the T1 z channels of the subject files jump: the accelerometer swings "
         "±40-100 g within 10 ms, and the displacement channel, whose double integral it is (they "
         "agree to the millimetre over 0-300 ms), rises 10-18 mm in 12 ms (1635, 1637, 1644). The "
@@ -240,22 +241,52 @@ def _nbdl_t1z(R: _Report, set_name: str, subjects, data_dir, runs: list, model: 
         "-15 … +6 g and smooth), and a 4.5 kg head on a 10 cm column cannot stay still while its "
         "base jolts that far that fast: the jolt is the T1 mount's, not the spine's. The default "
         f"drive therefore takes T1 z from the displacement channel with its own filter, CFC "
-        f"{nbdl.DEFAULT_Z_CFC:g} (`z_cfc`), differentiated twice; T1 x and the rotation keep CFC "
-        f"{nbdl.DEFAULT_CFC:g}. The model's response to each choice, with `{set_name}`:", "")
-    choices = (("displacement, CFC %g (default)" % nbdl.DEFAULT_Z_CFC, None),
-               ("displacement, CFC %g" % nbdl.DEFAULT_CFC, dict(z_cfc=nbdl.DEFAULT_CFC)),
-               ("accelerometer, CFC %g" % nbdl.DEFAULT_CFC, dict(t1_z="acceleration", z_cfc=nbdl.DEFAULT_CFC)))
+        f"{nbdl.DEFAULT_Z_CFC:g} (`z_cfc`), differentiated twice.", "",
+        "The T1 x accelerometer rings through the same event: its content above CFC "
+        f"{nbdl.DEFAULT_Z_CFC:g} (the raw channel minus its filtered copy) is largest at the "
+        "z jolt's sample or within a few ms of it, and it is a fifth of the channel's energy, "
+        "where the head's accelerometers carry a few per cent above the same frequency. The "
+        "files alone cannot tell the mount's ringing from the spine's (the sled-relative x "
+        "displacement channel is the same accelerometer, integrated: the accelerometer minus its "
+        "second derivative is a smooth 14-15 g sled pulse); the choice rests on the coincidence "
+        "with the z jolt, which makes it one event of the mount in both axes. The default "
+        "therefore filters T1 x at the z "
+        f"channel's class too, CFC {nbdl.DEFAULT_CFC:g} (`cfc`; SAE J211-1 would give a sled "
+        "channel CFC 60). The filter is phaseless, so the pulse's velocity change is kept; it "
+        "takes 4-6 g off the first T1 x trough at 82-88 ms (1635, 1637, 1644; 1.3 g in 1639), "
+        "where the ringing starts. "
+        f"The rotation keeps CFC {nbdl.DEFAULT_ROT_CFC:g}.", "")
+    rows = []
+    for sid in subjects:
+        subj = nbdl.load_subject(sid, data_dir)
+        jolt, share = nbdl.mount_jolt(subj), nbdl.energy_shares(subj)
+        rows.append([sid] + [f"{jolt[c][1] / G0:+.0f} at {jolt[c][0] * 1e3:.1f}" for c in ("t1_az", "t1_ax")]
+                    + [f"{100 * share[c]:.0f}" for c in ("t1_az", "t1_ax", "head_ax", "head_az")])
+    lo, hi = nbdl.JOLT_WINDOW
+    R.table(["subject", f"T1 z above CFC {nbdl.DEFAULT_Z_CFC:g}: largest (g at ms)",
+             f"T1 x above CFC {nbdl.DEFAULT_Z_CFC:g}: largest (g at ms)",
+             f"% of the energy above {nbdl.DEFAULT_Z_CFC:g} Hz, {lo * 1e3:.0f}-{hi * 1e3:.0f} ms: T1 z",
+             "T1 x", "head x", "head z"], rows)
+    R.w(f"The model's response to each choice, with `{set_name}`:", "")
+    sae = 60.0                                    # SAE J211-1's class for sled acceleration
+    choices = ((f"x CFC {nbdl.DEFAULT_CFC:g}; z displacement, CFC {nbdl.DEFAULT_Z_CFC:g} (default)", None),
+               (f"x CFC {sae:g}; z displacement, CFC {nbdl.DEFAULT_Z_CFC:g}", dict(cfc=sae)),
+               (f"x CFC {nbdl.DEFAULT_CFC:g}; z displacement, CFC {sae:g}", dict(z_cfc=sae)),
+               (f"x CFC {sae:g}; z accelerometer, CFC {sae:g}", dict(cfc=sae, t1_z="acceleration", z_cfc=sae)))
     alts = [runs if kw is None else
-            vol.run_subjects(model, subjects, data_dir, iso=False, **kw) for _, kw in choices]
+            vol.run_subjects(model, subjects, data_dir, iso=True, **kw) for _, kw in choices]
     rows = []
     for i, sid in enumerate(subjects):
         for (label, _), alt in zip(choices, alts):
             q = alt[i].comparison.quantities
+            iso = alt[i].iso.get("ares")
             rows.append([sid, label, f"{q['rot'].model_peak:.0f} / {q['rot'].subject_peak:.0f}",
                          f"{q['ares'].model_peak:.0f} / {q['ares'].subject_peak:.0f}",
+                         f"{iso.overall:.2f}" if iso is not None else "—",
                          f"{alt[i].rebound()[0]:.0f}"])
-    R.table(["subject", "T1 z from", "rotation peak, model / subject (deg)",
-             "acceleration peak, model / subject (g)", "least rotation 150-300 ms (deg)"], rows)
+    R.table(["subject", "T1 from", "rotation peak, model / subject (deg)",
+             "acceleration peak, model / subject (g)", "ISO/TS 18571 acceleration",
+             "least rotation 150-300 ms (deg)"], rows)
 
 
 def _nbdl_notes(R: _Report, notes, out: Path) -> None:
