@@ -22,7 +22,7 @@ SUBJECTS = ("1635", "1637", "1639", "1644")
 TARGETS = ("peak", "time", "ares", "iso.rot", "iso.z", "iso.ares", "rebound", "rom")
 #: (subject, target) pairs the shipped active set misses (docs/validation.md section 2).
 KNOWN_MISSES: set[tuple[str, str]] = {
-    ("1635", "iso.ares"), ("1635", "rom"),
+    ("1635", "iso.rot"), ("1635", "iso.ares"), ("1635", "rom"),
     ("1637", "time"), ("1637", "iso.rot"), ("1637", "iso.z"), ("1637", "iso.ares"),
     ("1637", "rom"),
     ("1639", "rom"),

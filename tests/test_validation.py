@@ -170,9 +170,9 @@ def test_calibration_criteria_and_leave_one_out():
 @pytest.mark.slow
 def test_calibration_takes_only_points_where_the_step_is_converged():
     """headneck.validation.calibration.step_check: the shipped point passes (ARK4 at 10⁻⁴ s
-    within 10⁻⁴ rad of 2.5×10⁻⁵ s on every subject; about 4×10⁻⁶ rad), the grid point with both
-    drives at 1.0 and v_max 6 does not (about 2×10⁻³ rad on 1637: the upper neck's modes
-    outrun the step there), so the objective's best of the grid, that point, is passed over."""
+    within 10⁻⁴ rad of 2.5×10⁻⁵ s on every subject; about 2×10⁻⁶ rad), the grid point with both
+    drives at 1.0, τ_act 10 ms and v_max 6 does not (about 5×10⁻³ rad on 1637: the upper neck's
+    modes outrun the step there)."""
     from headneck.nbdl import list_subjects
     from headneck.validation import calibration as cal
     ps = load_parameters("active")
@@ -182,4 +182,4 @@ def test_calibration_takes_only_points_where_the_step_is_converged():
                ps.laws["hill"]["v_max"].value)
     accept = cal.step_check(ps, list_subjects())
     assert accept(shipped)
-    assert not accept((shipped[0], 1.0, 1.0, shipped[3], 6.0))
+    assert not accept((shipped[0], 1.0, 1.0, 0.010, 6.0))

@@ -162,7 +162,7 @@ def _section_nbdl(R: "_Report", figs: Path, model: Model, sets: Sequence[str], s
     if calibration and "active" in sets:
         _nbdl_calibration(R, subjects, data_dir, log)
     _nbdl_overlays(R, figs, sets, subjects, data_dir, runs, models)
-    _nbdl_t1z(R, sets[0], subjects, data_dir, runs[sets[0]], models[sets[0]])
+    _nbdl_t1_inputs(R, sets[0], subjects, data_dir, runs[sets[0]], models[sets[0]])
     _nbdl_notes(R, notes, out)
     return runs[sets[0]]
 
@@ -229,7 +229,7 @@ def _nbdl_overlays(R: _Report, figs: Path, sets: Sequence[str], subjects, data_d
           f"NBDL {r0.subject} spine")
 
 
-def _nbdl_t1z(R: _Report, set_name: str, subjects, data_dir, runs: list, model: Model) -> None:
+def _nbdl_t1_inputs(R: _Report, set_name: str, subjects, data_dir, runs: list, model: Model) -> None:
     """How the T1 x and z channels are filtered (the mount's jolt), and the model's response to
     each choice."""
     from . import volunteers as vol
@@ -247,9 +247,10 @@ def _nbdl_t1z(R: _Report, set_name: str, subjects, data_dir, runs: list, model: 
         "z jolt's sample or within a few ms of it, and it is a fifth of the channel's energy, "
         "where the head's accelerometers carry a few per cent above the same frequency. The "
         "files alone cannot tell the mount's ringing from the spine's (the sled-relative x "
-        "displacement channel is the same accelerometer, integrated: the accelerometer minus its "
-        "second derivative is a smooth 14-15 g sled pulse); the choice rests on the coincidence "
-        "with the z jolt, which makes it one event of the mount in both axes. The default "
+        "displacement channel is the same accelerometer, integrated: the accelerometer minus "
+        "the second derivative of that channel is a smooth 14-15 g sled pulse); the choice "
+        "rests on the coincidence with the z jolt, which makes it one event of the mount in "
+        "both axes. The default "
         "therefore filters T1 x at the z "
         f"channel's class too, CFC {nbdl.DEFAULT_CFC:g} (`cfc`; SAE J211-1 would give a sled "
         "channel CFC 60). The filter is phaseless, so the pulse's velocity change is kept; it "
