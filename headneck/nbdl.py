@@ -43,7 +43,7 @@ drive the model's base segment T3 directly; the offset between the T1 and T3 poi
   CFC 60 (Appendix E, recalled, not re-read; it lists spine accelerations under CFC 180), and
   NIC uses CFC 60 for T1 x (literature.md section 4); the default is lower because the T1 x
   channel rings at 40-80 Hz through the T1 mount's jolt near 100 ms: its content above CFC 20 is
-  largest at the sample of the z jolt in 1635 and 1644 (98.5 and 96.0 ms) and within 5 ms of it
+  largest at the sample of the z jolt in 1635 and 1644 (98.5 and 96.0 ms) and within 6 ms of it
   in 1637 and 1639, and it is 17-23 % of the channel's energy over 50-250 ms, where the head's
   accelerometers carry 4-10 % (`mount_jolt`, `energy_shares`; docs/validation.md section 2).
   The filter keeps the velocity change (-16.7 ... -17.4 m/s, to 0.04 m/s) and takes 4-6 g off
@@ -234,7 +234,7 @@ def mount_jolt(subject: NBDLSubject, cfc: float = DEFAULT_Z_CFC,
                window: tuple[float, float] = JOLT_WINDOW) -> dict[str, tuple[float, float]]:
     """Where each T1 accelerometer's content above CFC ``cfc`` (the raw channel minus its
     filtered copy) is largest within ``window`` (s): {"t1_ax": (time s, value m/s²), "t1_az":
-    ...}. The T1 mount's jolt near 100 ms shows in both channels at the same sample."""
+    ...}. The T1 mount's jolt near 100 ms shows in both channels at or near the same sample."""
     w = (subject.time >= window[0]) & (subject.time <= window[1])
     out = {}
     for name in ("t1_ax", "t1_az"):
