@@ -27,7 +27,7 @@ from headneck.nbdl import list_subjects, load_subject  # noqa: E402
 from headneck.points import rotate  # noqa: E402
 from headneck.validation import volunteers as vol  # noqa: E402
 from headneck.validation.segments import pivots  # noqa: E402
-from headneck.validation.targets import ROM, ROM_FACTOR  # noqa: E402
+from headneck.validation.targets import NRMS_WINDOW, ROM, ROM_FACTOR  # noqa: E402
 
 #: Levels whose rotation moves the condyles relative to the C7-T1 landmark (C0-C1 turns about them).
 CHORD_LEVELS = ("C1_C2", "C2_C3", "C3_C4", "C4_C5", "C5_C6", "C6_C7", "C7_T1")
@@ -54,14 +54,22 @@ def chord(rel_x, rel_z, th_head, th_t1, start, lm_oc, lm_t1):
     return np.degrees(turn), (length - length[0]) * 1e3
 
 
+def _landmark(model, name: str) -> np.ndarray:
+    """Global position (m, unloaded posture) of the landmark ``name``."""
+    si, lm = model.landmarks[name]
+    return model.arrays.p0[si] + lm
+
+
+def _peak(time, values) -> int:
+    """Index of the largest value within the targets' window (NRMS_WINDOW, s)."""
+    return int(np.argmax(np.where(time <= NRMS_WINDOW[1], values, -np.inf)))
+
+
 def bound_chord(model, factor: float = ROM_FACTOR, levels=CHORD_LEVELS) -> float:
     """Chord rotation (deg) with every level of ``levels`` turned rigidly by factor x its
     published arc (flexion) about its unloaded pivot, the others and T1 fixed."""
     P = pivots(model)
-    si, lm = model.landmarks["occipital_condyle"]
-    oc = model.arrays.p0[si] + lm
-    si, lm = model.landmarks["c7_t1"]
-    base = model.arrays.p0[si] + lm
+    oc, base = _landmark(model, "occipital_condyle"), _landmark(model, "c7_t1")
     p = oc.copy()
     for lv in (lv for lv in CHORD_LEVELS if lv in levels):   # top down: each pivot turned before it has moved
         lo = lv.split("_")[1]
@@ -92,14 +100,13 @@ def main(argv=None) -> int:
         mc, _ = chord(r["head.x"] - h0[0] - (r["t1.x"] - t0[0]), r["head.z"] - h0[1] - (r["t1.z"] - t0[1]),
                       r["head.theta"], r["t1.theta"], h0 - t0, lm_oc, lm_t1)
         mrel = np.degrees(r["head_t1.theta"] - r["head_t1.theta"][0])
-        win = r.time <= 0.25
-        k = int(np.argmax(np.where(win, mrel, -np.inf)))
+        k = _peak(r.time, mrel)
         lower = sum(np.degrees(r[f"angle.{lv}"][k] - r[f"angle.{lv}"][0]) for lv in CHORD_LEVELS[1:])
 
         s = load_subject(sid)
         th_h, th_t = r["head.theta"][0] + np.asarray(s.head_rot), r["t1.theta"][0] + np.asarray(s.t1_rot)
         srel = np.degrees(np.asarray(s.head_rot) - np.asarray(s.t1_rot))
-        i = int(np.argmax(np.where(s.time <= 0.25, srel, -np.inf)))
+        i = _peak(s.time, srel)
         sc, sl = chord(s.head_x, s.head_z, th_h, th_t, h0 - t0, lm_oc, lm_t1)
         alt = [chord(s.head_x, s.head_z, th_h, th_t, (h0 - t0) * f, lm_oc, lm_t1)[0][i] for f in SCALES]
         alt += [chord(s.head_x, s.head_z, th_h, th_t, h0 - t0 + d, lm_oc, lm_t1)[0][i] for d in SHIFTS]
